@@ -1,0 +1,1 @@
+"""The command layer (installed as leaper.cli): compose Hydra config -> typed config -> one library call."""

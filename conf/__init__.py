@@ -1,0 +1,1 @@
+# Hydra configs, importable as the module leaper.conf (config_path="pkg://leaper.conf").

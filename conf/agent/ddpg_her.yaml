@@ -1,0 +1,14 @@
+# DDPG + HER with the hyperparameters of OpenAI baselines' HER, which the paper follows.
+hidden: 256                # units per hidden layer of actor and critic
+layers: 3                  # hidden layers
+lr_actor: 0.001            # Adam learning rate; the paper states 0.01, baselines' HER uses 0.001 (see README)
+lr_critic: 0.001
+batch_size: 256            # transitions per gradient update
+gamma: null                # discount; null = 1 - 1/T with T the horizon (baselines' HER)
+polyak: 0.95               # target networks: theta' <- polyak * theta' + (1 - polyak) * theta
+action_l2: 1.0             # weight of the actor's action-L2 penalty (on normalised actions)
+noise_std: 0.2             # Gaussian exploration noise on the normalised action
+random_eps: 0.3            # probability of a uniformly random action
+her_k: 4                   # HER replay goals per real goal: her_ratio = 1 - 1/(1 + k) = 0.8
+norm_clip: 5.0             # normalised observations and goals are clipped to +- norm_clip
+buffer_size: 1000000       # replay capacity in transitions

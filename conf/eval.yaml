@@ -1,0 +1,28 @@
+# leaper eval: success rate of a controller under randomised physics. Writes eval.json, eval.rrd, rollouts.mcap.
+defaults:
+  - env: env1              # scene: env1 | env2 | env3
+  - planner: pcrrt         # used by open_loop/ilqr when plan= is not given (cached plan)
+  - controller: policy     # policy | open_loop | ilqr
+  - _self_
+eval:
+  episodes: 100            # evaluation episodes
+  num_envs: 8              # environments stepped as a batch
+  randomise: true          # randomised physics as in training (env.randomisation)
+  obs_noise: false         # add the env's observation noise
+  action_delay: 0          # apply each action this many control steps late (robustness beyond the paper)
+checkpoint: null           # controller=policy: a run folder of leaper train or a checkpoint file
+plan: null                 # controller=open_loop|ilqr: a plan.npz (default: the cached plan of env + planner)
+seed: 1000                 # evaluation seed, distinct from training seeds
+cache_dir: outputs/plan_cache  # plan cache (shared with leaper plan)
+hydra:
+  run:
+    dir: outputs/eval/${now:%Y-%m-%d}/${now:%H-%M-%S}   # the run folder; choose it with hydra.run.dir=<dir>
+  sweep:
+    dir: outputs/multirun/eval/${now:%Y-%m-%d}/${now:%H-%M-%S}   # one folder per sweep
+    subdir: ${hydra.job.num}_${hydra.job.override_dirname}   # one folder per job, named by its overrides
+  job:
+    name: eval              # job name in Hydra's logs
+    chdir: false           # stay in the launch folder; artifacts go to the run folder explicitly
+    config:
+      override_dirname:
+        exclude_keys: [reset.plan, checkpoint, plan, hydra.run.dir, hydra.sweep.dir, cache_dir]

@@ -1,0 +1,98 @@
+"""Top-level typed configs of the commands, and the one conversion from Hydra's DictConfig.
+
+Library code receives these dataclasses, never a DictConfig. `to_typed` merges the composed
+config into the schema (types checked, unknown keys refused) and runs each part's `validate()`,
+turning every problem into a one-line `ConfigError` that names the key.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, fields, is_dataclass
+from typing import TypeVar
+
+from omegaconf import DictConfig, OmegaConf
+from omegaconf.errors import OmegaConfBaseException
+
+from leaper.ablation.config import AblationConfig
+from leaper.control.config import ControllerConfig, EvalConfig
+from leaper.envs.config import EnvConfig
+from leaper.errors import ConfigError
+from leaper.learning.config import AgentConfig, ResetConfig, TrainConfig
+from leaper.planning.config import PlannerConfig
+
+
+@dataclass
+class PlanCommand:
+    env: EnvConfig = field(default_factory=EnvConfig)
+    planner: PlannerConfig = field(default_factory=PlannerConfig)
+    seed: int = 0
+    progress: bool = True  # show elapsed time, tree size and best goal distance while planning
+    cache_dir: str = "outputs/plan_cache"  # where plans are cached by content hash
+    rerun_tree_max: int = 20000  # at most this many search-tree edges go into plan.rrd
+
+
+@dataclass
+class TrainCommand:
+    env: EnvConfig = field(default_factory=EnvConfig)
+    planner: PlannerConfig = field(default_factory=PlannerConfig)
+    reset: ResetConfig = field(default_factory=ResetConfig)
+    agent: AgentConfig = field(default_factory=AgentConfig)
+    train: TrainConfig = field(default_factory=TrainConfig)
+    seed: int = 0
+    cache_dir: str = "outputs/plan_cache"
+    serve: bool = False  # serve train.rrd live (gRPC) so a Rerun viewer can attach while training
+    progress: bool = True
+
+
+@dataclass
+class EvalCommand:
+    env: EnvConfig = field(default_factory=EnvConfig)
+    planner: PlannerConfig = field(default_factory=PlannerConfig)
+    controller: ControllerConfig = field(default_factory=ControllerConfig)
+    eval: EvalConfig = field(default_factory=EvalConfig)
+    checkpoint: str | None = None
+    plan: str | None = None
+    seed: int = 1000
+    cache_dir: str = "outputs/plan_cache"
+
+
+@dataclass
+class AblateCommand:
+    reset: ResetConfig = field(default_factory=ResetConfig)
+    agent: AgentConfig = field(default_factory=AgentConfig)
+    ablate: AblationConfig = field(default_factory=AblationConfig)
+    seed: int = 0
+
+
+T = TypeVar("T")
+
+
+def _one_line(exc: Exception) -> str:
+    msg = getattr(exc, "msg", None) or str(exc)
+    key = getattr(exc, "full_key", None)
+    lines = [ln.strip() for ln in str(msg).splitlines() if ln.strip() and not ln.strip().startswith(("full_key", "object_type"))]
+    text = "; ".join(lines)
+    return f"{key}: {text}" if key and key not in text else text
+
+
+def to_typed(cfg: DictConfig, schema: type[T]) -> T:
+    """Merge a composed Hydra config into a command schema and validate every part."""
+    data = OmegaConf.to_container(cfg, resolve=True)
+    data.pop("hydra", None)
+    try:
+        merged = OmegaConf.merge(OmegaConf.structured(schema), data)
+        obj = OmegaConf.to_object(merged)
+    except OmegaConfBaseException as exc:
+        raise ConfigError(f"bad config: {_one_line(exc)}") from None
+    validate(obj)
+    return obj
+
+
+def validate(obj) -> None:
+    """Run `validate()` on every nested config dataclass that has one."""
+    for f in fields(obj):
+        v = getattr(obj, f.name)
+        if is_dataclass(v):
+            validate(v)
+    if hasattr(obj, "validate"):
+        obj.validate()

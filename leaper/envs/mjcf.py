@@ -1,0 +1,118 @@
+"""MuJoCo model generated from a Scene: full frictional contact among hand, cubes, wall and table.
+
+- The hand is an SE(2) base (slide x, slide y, hinge yaw joints at the world origin, so qpos is the
+  world pose) driven by velocity actuators: ctrl = the commanded SE(2) velocity. It floats 2 mm
+  above the table and does not touch it (contype/conaffinity), as the planner's hand does.
+- Cubes are free bodies resting on the table under gravity: pushing, sliding, friction and
+  toppling are MuJoCo's full contact physics (condim 3: normal force plus tangential friction).
+- Walls are static boxes of the world body.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from leaper.scene import BODIES, HAND, Scene
+
+# Collision groups: the table touches cubes only; the hand touches cubes and walls.
+_TABLE = 'contype="1" conaffinity="1"'
+_HAND = 'contype="2" conaffinity="2"'
+_SOLID = 'contype="3" conaffinity="3"'
+_HAND_CLEARANCE = 0.002
+
+
+def _f(*xs: float) -> str:
+    return " ".join(f"{x:.6g}" for x in xs)
+
+
+def scene_mjcf(scene: Scene) -> str:
+    c = scene.config
+    ph = c.physics
+    x0, x1, y0, y1 = scene.table
+    s = scene.cube_size
+    h = ph.hand_height
+    boxes = scene.hand_boxes
+    box_mass = c.hand.mass / len(boxes)
+    hand_geoms = "\n".join(
+        f'      <geom name="hand{i}" type="box" pos="{_f(b[0], b[1], _HAND_CLEARANCE + h / 2)}" '
+        f'size="{_f(b[2] / 2, b[3] / 2, h / 2)}" mass="{box_mass:.6g}" friction="{c.hand.friction:.6g} 0.005 0.0001" '
+        f'rgba="0.55 0.55 0.6 1" {_HAND}/>'
+        for i, b in enumerate(boxes)
+    )
+    walls = "\n".join(
+        f'    <geom name="wall{i}" type="box" pos="{_f(w[0], w[1], s / 2)}" size="{_f(w[2] / 2, w[3] / 2, s / 2)}" '
+        f'euler="0 0 {w[4]:.6g}" friction="{c.table.friction:.6g} 0.005 0.0001" rgba="0.1 0.1 0.1 1" {_SOLID}/>'
+        for i, w in enumerate(scene.walls)
+    )
+    colours = {"target": "0.2 0.75 0.3 1", "cube2": "0.25 0.4 0.85 1", "cube3": "0.25 0.4 0.85 1"}
+    cubes = "\n".join(
+        f'    <body name="{name}" pos="{_f(pose[0], pose[1], s / 2)}" euler="0 0 {pose[2]:.6g}">\n'
+        f'      <freejoint name="{name}_free"/>\n'
+        f'      <geom name="{name}" type="box" size="{_f(s / 2, s / 2, s / 2)}" mass="{c.cubes.mass:.6g}" '
+        f'friction="{c.cubes.friction:.6g} 0.005 0.0001" rgba="{colours[name]}" {_SOLID}/>\n'
+        f"    </body>"
+        for name, pose in zip(BODIES[1:], scene.x_I[1:])
+    )
+    lim = scene.action_limits
+    kv = ph.kv
+    actuators = "\n".join(
+        f'    <velocity name="v_{j}" joint="hand_{j}" kv="{kv[k]:.6g}" ctrlrange="{_f(-lim[k], lim[k])}" '
+        f'forcerange="{_f(-ph.force_factor * kv[k] * lim[k], ph.force_factor * kv[k] * lim[k])}"/>'
+        for k, j in enumerate(("x", "y", "yaw"))
+    )
+    gx, gy = scene.goal
+    return f"""<mujoco model="leaper_{scene.name}">
+  <option timestep="{ph.timestep:.6g}" integrator="implicitfast" cone="pyramidal"/>
+  <default><geom condim="3"/></default>
+  <worldbody>
+    <light pos="0.5 0.4 2" dir="0 0 -1"/>
+    <geom name="table" type="plane" pos="{_f((x0 + x1) / 2, (y0 + y1) / 2, 0)}" size="{_f((x1 - x0) / 2, (y1 - y0) / 2, 0.05)}" friction="{c.table.friction:.6g} 0.005 0.0001" rgba="0.85 0.8 0.7 1" {_TABLE}/>
+    <site name="goal" type="cylinder" pos="{_f(gx, gy, 0.0005)}" size="{_f(scene.goal_radius, 0.0005)}" rgba="0.2 0.8 0.3 0.4"/>
+{walls}
+    <body name="hand" pos="0 0 0">
+      <joint name="hand_x" type="slide" axis="1 0 0" armature="{ph.hand_armature:.6g}"/>
+      <joint name="hand_y" type="slide" axis="0 1 0" armature="{ph.hand_armature:.6g}"/>
+      <joint name="hand_yaw" type="hinge" axis="0 0 1" armature="{ph.hand_armature:.6g}"/>
+{hand_geoms}
+    </body>
+{cubes}
+  </worldbody>
+  <actuator>
+{actuators}
+  </actuator>
+</mujoco>
+"""
+
+
+class ModelLayout:
+    """Addresses of the Scene's bodies inside the generated MjModel (qpos/qvel slices, geoms)."""
+
+    def __init__(self, model: mujoco.MjModel):
+        self.hand_qpos = np.array([model.jnt_qposadr[model.joint(f"hand_{j}").id] for j in ("x", "y", "yaw")])
+        self.cube_qpos = [int(model.jnt_qposadr[model.joint(f"{n}_free").id]) for n in BODIES[1:]]
+        self.cube_bodies = [model.body(n).id for n in BODIES[1:]]
+        self.nq, self.nv = model.nq, model.nv
+
+    def read_states(self, qpos: np.ndarray) -> np.ndarray:
+        """SE(2) C-states [..., 4, 3] from qpos [..., nq]; a cube's yaw is its heading in the table plane."""
+        qpos = np.asarray(qpos)
+        out = np.empty(qpos.shape[:-1] + (len(BODIES), 3))
+        out[..., HAND, :] = qpos[..., self.hand_qpos]
+        for k, a in enumerate(self.cube_qpos, start=1):
+            w, x, y, z = (qpos[..., a + 3 + i] for i in range(4))
+            out[..., k, 0] = qpos[..., a]
+            out[..., k, 1] = qpos[..., a + 1]
+            out[..., k, 2] = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+        return out
+
+    def write_state(self, qpos: np.ndarray, state: np.ndarray, cube_size: float) -> None:
+        """Write one C-state [4, 3] into qpos: cubes resting flat on the table."""
+        qpos[self.hand_qpos] = state[HAND]
+        for k, a in enumerate(self.cube_qpos, start=1):
+            qpos[a : a + 3] = (state[k, 0], state[k, 1], cube_size / 2)
+            qpos[a + 3 : a + 7] = (np.cos(state[k, 2] / 2), 0.0, 0.0, np.sin(state[k, 2] / 2))
+
+
+def build_model(scene: Scene) -> mujoco.MjModel:
+    return mujoco.MjModel.from_xml_string(scene_mjcf(scene))

@@ -1,0 +1,82 @@
+"""Typed schemas of `conf/reset/*.yaml`, `conf/agent/*.yaml` and the `train:` block of `conf/train.yaml`."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from leaper.errors import ConfigError
+
+
+@dataclass
+class ResetConfig:
+    """Mixture of initial-state sources, drawn per episode.
+
+    The start distribution S gets the remaining probability 1 - alpha - uniform - optimal.
+    """
+
+    alpha: float = 0.5  # probability of a plan state (Algorithm 1); 0 = vanilla HER
+    plan: str | None = None  # path to a plan.npz; None = plan (or reuse the cached plan) before training
+    uniform: float = 0.0  # probability of a uniform state U (CartPole study)
+    optimal: float = 0.0  # probability of a state of the optimal visitation distribution O (CartPole study)
+
+    def validate(self) -> "ResetConfig":
+        for key in ("alpha", "uniform", "optimal"):
+            v = getattr(self, key)
+            if not 0.0 <= v <= 1.0:
+                raise ConfigError(f"reset.{key}={v}: must be a probability in [0, 1]")
+        total = self.alpha + self.uniform + self.optimal
+        if total > 1.0 + 1e-9:
+            raise ConfigError(
+                f"reset.alpha + reset.uniform + reset.optimal = {total:g}: must be <= 1 (the rest is the start distribution S)"
+            )
+        return self
+
+
+@dataclass
+class AgentConfig:
+    hidden: int = 256
+    layers: int = 3
+    lr_actor: float = 1e-3
+    lr_critic: float = 1e-3
+    batch_size: int = 256
+    gamma: float | None = None  # None = 1 - 1/T (T = horizon)
+    polyak: float = 0.95
+    action_l2: float = 1.0
+    noise_std: float = 0.2
+    random_eps: float = 0.3
+    her_k: int = 4
+    norm_clip: float = 5.0
+    buffer_size: int = 1_000_000
+
+    def validate(self) -> "AgentConfig":
+        for key in ("hidden", "layers", "batch_size", "buffer_size"):
+            if getattr(self, key) < 1:
+                raise ConfigError(f"agent.{key}={getattr(self, key)}: must be >= 1")
+        for key in ("lr_actor", "lr_critic"):
+            if not getattr(self, key) > 0:
+                raise ConfigError(f"agent.{key}={getattr(self, key)}: must be > 0")
+        if self.gamma is not None and not 0 < self.gamma < 1:
+            raise ConfigError(f"agent.gamma={self.gamma}: must be in (0, 1), or null for 1 - 1/T")
+        for key in ("polyak", "random_eps"):
+            if not 0 <= getattr(self, key) <= 1:
+                raise ConfigError(f"agent.{key}={getattr(self, key)}: must be in [0, 1]")
+        if self.her_k < 0:
+            raise ConfigError(f"agent.her_k={self.her_k}: must be >= 0")
+        return self
+
+
+@dataclass
+class TrainConfig:
+    episodes: int = 5000
+    num_envs: int = 2
+    eval_every: int = 100
+    eval_episodes: int = 20
+    final_eval_episodes: int = 100
+    checkpoint_every: int = 500
+    resume: bool = False
+
+    def validate(self) -> "TrainConfig":
+        for key in ("episodes", "num_envs", "eval_every", "eval_episodes", "final_eval_episodes", "checkpoint_every"):
+            if getattr(self, key) < 1:
+                raise ConfigError(f"train.{key}={getattr(self, key)}: must be a positive integer")
+        return self

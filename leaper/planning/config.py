@@ -1,0 +1,37 @@
+"""Typed schema of `conf/planner/*.yaml` (PC-RRT settings)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from leaper.errors import ConfigError
+
+CONTACT_MODELS = ("quasistatic", "weld", "dynamic")
+ALGORITHMS = ("rrt", "kpiece", "est", "syclop_rrt", "syclop_est")
+
+
+@dataclass
+class PlannerConfig:
+    contact: str = "quasistatic"
+    algorithm: str = "rrt"
+    time_limit: float = 60.0
+    goal_bias: float = 0.05
+    min_control_steps: int = 1
+    max_control_steps: int = 10
+    substeps: int = 10
+    target_weight: float = 4.0
+
+    def validate(self) -> "PlannerConfig":
+        if self.contact not in CONTACT_MODELS:
+            raise ConfigError(f"planner.contact={self.contact!r}: must be one of {', '.join(CONTACT_MODELS)}")
+        if self.algorithm not in ALGORITHMS:
+            raise ConfigError(f"planner.algorithm={self.algorithm!r}: must be one of {', '.join(ALGORITHMS)}")
+        if not self.time_limit > 0:
+            raise ConfigError(f"planner.time_limit={self.time_limit}: must be > 0 seconds")
+        if not 0 <= self.goal_bias <= 1:
+            raise ConfigError(f"planner.goal_bias={self.goal_bias}: must be in [0, 1]")
+        if not 1 <= self.min_control_steps <= self.max_control_steps:
+            raise ConfigError("planner.min_control_steps must be >= 1 and <= planner.max_control_steps")
+        if self.substeps < 1:
+            raise ConfigError(f"planner.substeps={self.substeps}: must be >= 1")
+        return self
