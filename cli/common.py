@@ -38,9 +38,9 @@ def _job_overrides(argv: list[str]) -> list[list[str]]:
     from hydra.core.override_parser.overrides_parser import OverridesParser
 
     overrides = [a for a in argv if not a.startswith("-")]
+    parsed = OverridesParser.create().parse_overrides(overrides)  # syntax errors surface here
     if not ("-m" in argv or "--multirun" in argv):
         return [overrides]
-    parsed = OverridesParser.create().parse_overrides(overrides)
     # Launcher, sweeper and other hydra/* choices do not change the job's own config.
     parsed = [o for o in parsed if not o.key_or_group.startswith("hydra")]
     return [job for batch in BasicSweeper.split_arguments(parsed, None) for job in batch]
@@ -106,7 +106,7 @@ def prevalidate(config_name: str, schema: type, argv: list[str]) -> None:
     try:
         jobs = _job_overrides(argv)
     except Exception as exc:  # the override grammar itself (an unbalanced bracket, a bad sweep)
-        raise ConfigError(f"bad override syntax: {_hydra_message(exc)}") from None
+        raise ConfigError(f"bad override syntax: {_hydra_message(exc)}".replace(" See https://", " (see https://") + ")") from None
     for job in jobs:
         compose_typed(config_name, schema, job)
 

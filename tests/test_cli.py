@@ -1,0 +1,101 @@
+"""The `leaper` command line: dispatcher, help, and validation that fails fast, in one line,
+with a non-zero exit and no run folder."""
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+LEAPER = [sys.executable, "-m", "leaper.cli.main"]
+
+
+def run(args, cwd, timeout=120):
+    env = {**os.environ, "HYDRA_FULL_ERROR": "0"}
+    return subprocess.run(LEAPER + args, cwd=cwd, capture_output=True, text=True, timeout=timeout, env=env)
+
+
+def test_help_lists_the_subcommands(tmp_path):
+    r = run(["--help"], tmp_path)
+    assert r.returncode == 0
+    for cmd in ("plan", "train", "eval", "ablate", "report"):
+        assert f"  {cmd} " in r.stdout
+
+
+@pytest.mark.parametrize("cmd", ["plan", "train", "eval", "ablate"])
+def test_command_help_shows_its_config_groups(tmp_path, cmd):
+    r = run([cmd, "--help"], tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert "Configuration groups" in r.stdout
+    if cmd != "ablate":
+        assert "env: env1, env2, env3" in r.stdout
+
+
+@pytest.mark.parametrize(
+    "args, expected",
+    [
+        (["train", "reset.alpha=1.5"], "reset.alpha=1.5: must be a probability in [0, 1]"),
+        (["train", "env=env9"], "env=env9: unknown option; available: env1, env2, env3"),
+        (["train", "train.episodes=-1"], "train.episodes=-1: must be a positive integer"),
+        (["train", "train.episode=3"], "train.episode: unknown key; did you mean train.episodes?"),
+        (["train", "+train.episode=3"], "train.episode"),
+        (["train", "train.episodes=many"], "train.episodes"),
+        (["plan", "planner.contact=sticky"], "planner.contact='sticky': must be one of quasistatic, weld, dynamic"),
+        (["plan", "planner.time_limit=0"], "planner.time_limit=0.0: must be > 0"),
+        (["eval", "controller=mpc"], "controller=mpc: unknown option"),
+        (["train", "-m", "reset.alpha=0,0.5,3"], "reset.alpha=3.0"),
+        (["train", "seed=[1,2"], "bad override syntax"),
+        (["frobnicate"], "unknown command 'frobnicate'"),
+    ],
+)
+def test_bad_input_fails_in_one_line_without_a_run_folder(tmp_path, args, expected):
+    r = run(args, tmp_path)
+    assert r.returncode != 0
+    lines = [ln for ln in r.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1, r.stderr
+    assert expected in lines[0]
+    assert not (tmp_path / "outputs").exists()
+    assert not (tmp_path / "multirun").exists()
+
+
+def test_the_wheel_ships_cli_and_configs(tmp_path):
+    """Build a wheel, install it into a fresh venv (reusing the heavy deps), run `leaper` from there."""
+    repo = Path(__file__).resolve().parents[1]
+    dist = tmp_path / "dist"
+    subprocess.run([sys.executable, "-m", "build", "--wheel", "--no-isolation", "--outdir", str(dist), str(repo)],
+                   check=True, capture_output=True, timeout=300)
+    (wheel,) = dist.glob("leaper-*.whl")
+    venv = tmp_path / "venv"
+    subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True, timeout=120)
+    py = venv / "bin" / "python"
+    subprocess.run([str(py), "-m", "pip", "install", "--no-deps", "--quiet", str(wheel)], check=True, timeout=300)
+    # Reuse the heavy dependencies of this environment: a .pth line puts its site-packages on the
+    # path (after the new venv's own, and without running its .pth files, so the editable finder of
+    # the checkout stays off). Added after the install so pip never sees the checkout's leaper.
+    import sysconfig
+
+    new_site = next((venv / "lib").glob("python3*/site-packages"))
+    (new_site / "_leaper_test_deps.pth").write_text(sysconfig.get_paths()["purelib"] + "\n")
+    # Run from an empty folder with the repo off sys.path: only the installed wheel can answer.
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    work = tmp_path / "elsewhere"
+    work.mkdir()
+    site = subprocess.run([str(py), "-c", "import leaper, leaper.conf, leaper.cli; print(leaper.__file__)"],
+                          cwd=work, capture_output=True, text=True, env=env, timeout=60)
+    assert site.returncode == 0, site.stderr
+    assert str(repo) not in site.stdout  # the installed copy, not the checkout (editable install shadowing)
+    r = subprocess.run([str(venv / "bin" / "leaper"), "--help"], cwd=work, capture_output=True, text=True, env=env, timeout=60)
+    assert r.returncode == 0 and "train" in r.stdout
+    code = (
+        "from leaper.cli.common import compose_typed\n"
+        "from leaper.config import PlanCommand, TrainCommand, EvalCommand, AblateCommand\n"
+        "for name, schema in [('plan', PlanCommand), ('train', TrainCommand), ('eval', EvalCommand), ('ablate', AblateCommand)]:\n"
+        "    cfg = compose_typed(name, schema, [])\n"
+        "    print(name, type(cfg).__name__)\n"
+        "for env in ('env1', 'env2', 'env3'):\n"
+        "    compose_typed('train', TrainCommand, ['env=' + env])\n"
+    )
+    r = subprocess.run([str(py), "-c", code], cwd=work, capture_output=True, text=True, env=env, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert "train TrainCommand" in r.stdout and "ablate AblateCommand" in r.stdout
