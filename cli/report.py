@@ -1,8 +1,41 @@
-"""`leaper report`."""
+"""`leaper report RUN_OR_SWEEP_FOLDER... [--out DIR] [--threshold 0.8]`
 
+Finds every run below the given folders by its saved config and artifacts, and writes report.md
+with the paper's figures (PNG and SVG) and tables. Examples:
+  leaper report outputs/multirun/train/2026-12-12/10-00-00
+  leaper report outputs/multirun --out results/report
+"""
+
+from __future__ import annotations
+
+import argparse
 import sys
+
+from leaper.errors import LeaperError
 
 
 def main(argv: list[str]) -> None:
-    print("leaper report: error: not built yet (issue #7)", file=sys.stderr)
-    sys.exit(2)
+    ap = argparse.ArgumentParser(prog="leaper report", description=__doc__.split("\n\n")[1],
+                                 formatter_class=argparse.RawDescriptionHelpFormatter, epilog=__doc__.split("Examples:")[1])
+    ap.add_argument("paths", nargs="+", help="run folders, sweep folders, or folders above them")
+    ap.add_argument("--out", default=None, help="output folder (default: <first path>/report)")
+    ap.add_argument("--threshold", type=float, default=0.8, help="success rate for 'episodes to success' (default 0.8)")
+    args = ap.parse_args(argv)
+    from pathlib import Path
+
+    from leaper.analysis.report import build_report
+
+    for p in args.paths:
+        if not Path(p).is_dir():
+            print(f"leaper report: error: {p} is not a folder; give run or sweep folders", file=sys.stderr)
+            sys.exit(2)
+    if not 0 < args.threshold <= 1:
+        print(f"leaper report: error: --threshold={args.threshold}: must be in (0, 1]", file=sys.stderr)
+        sys.exit(2)
+    out = Path(args.out) if args.out else Path(args.paths[0]) / "report"
+    try:
+        md = build_report(args.paths, out, args.threshold)
+    except LeaperError as exc:
+        print(f"leaper report: error: {exc}", file=sys.stderr)
+        sys.exit(exc.exit_code)
+    print(f"report: {md}")

@@ -15,6 +15,18 @@ plan: null                 # controller=open_loop|ilqr: a plan.npz (default: the
 seed: 1000                 # evaluation seed, distinct from training seeds
 cache_dir: outputs/plan_cache  # plan cache (shared with leaper plan)
 hydra:
+  help:
+    header: |-
+      leaper eval: success rate of a controller (policy, open-loop plan, iLQR tracking) under randomised physics.
+      Overrides: key=value (see Config below); groups: group=option.
+    footer: |-
+      Examples:
+        leaper eval controller=policy checkpoint=outputs/train/<date>/<time>
+        leaper eval controller=open_loop plan=outputs/plan/<date>/<time>/plan.npz eval.episodes=100
+        leaper eval -m controller=open_loop,ilqr env=env1,env2,env3
+
+      Run folder: hydra.run.dir=<dir>; sweeps: -m with hydra/launcher=joblib|submitit_local|slurm|ray.
+      Powered by Hydra (https://hydra.cc). Use --hydra-help to view Hydra specific help.
   run:
     dir: outputs/eval/${now:%Y-%m-%d}/${now:%H-%M-%S}   # the run folder; choose it with hydra.run.dir=<dir>
   sweep:

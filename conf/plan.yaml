@@ -8,6 +8,18 @@ progress: true             # print elapsed time, tree size and best goal distanc
 cache_dir: outputs/plan_cache  # plans cached by a hash of scene + planner config + seed
 rerun_tree_max: 20000      # at most this many search-tree edges are drawn in plan.rrd
 hydra:
+  help:
+    header: |-
+      leaper plan: PC-RRT: OMPL kinodynamic planning through a 2-D pymunk physics model (quasistatic or weld contact).
+      Overrides: key=value (see Config below); groups: group=option.
+    footer: |-
+      Examples:
+        leaper plan env=env2 planner.contact=weld seed=3
+        leaper plan env=env3 planner.algorithm=kpiece planner.time_limit=120
+        leaper plan -m env=env1,env2,env3 planner.contact=quasistatic,weld seed=0,1,2 hydra/launcher=joblib
+
+      Run folder: hydra.run.dir=<dir>; sweeps: -m with hydra/launcher=joblib|submitit_local|slurm|ray.
+      Powered by Hydra (https://hydra.cc). Use --hydra-help to view Hydra specific help.
   run:
     dir: outputs/plan/${now:%Y-%m-%d}/${now:%H-%M-%S}   # the run folder; choose it with hydra.run.dir=<dir>
   sweep:

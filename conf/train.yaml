@@ -18,6 +18,18 @@ cache_dir: outputs/plan_cache  # plan cache (shared with leaper plan)
 serve: false               # also serve train.rrd live over gRPC so a Rerun viewer can attach
 progress: true             # progress bar with episodes, success rate and steps/s
 hydra:
+  help:
+    header: |-
+      leaper train: DDPG + HER in MuJoCo with planned episodic resets (LeaPER, Algorithm 1 of the paper).
+      Overrides: key=value (see Config below); groups: group=option.
+    footer: |-
+      Examples:
+        leaper train                                   # LeaPER (alpha 0.5) on Env 1, 5000 episodes
+        leaper train env=env2 reset=her seed=3             # vanilla HER baseline
+        leaper train -m seed=0,1,2,3 reset.alpha=0,0.5 hydra/launcher=joblib
+
+      Run folder: hydra.run.dir=<dir>; sweeps: -m with hydra/launcher=joblib|submitit_local|slurm|ray.
+      Powered by Hydra (https://hydra.cc). Use --hydra-help to view Hydra specific help.
   run:
     dir: outputs/train/${now:%Y-%m-%d}/${now:%H-%M-%S}   # the run folder; choose it with hydra.run.dir=<dir>
   sweep:

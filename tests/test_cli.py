@@ -29,7 +29,8 @@ def test_command_help_shows_its_config_groups(tmp_path, cmd):
     assert r.returncode == 0, r.stderr
     assert "Configuration groups" in r.stdout
     if cmd != "ablate":
-        assert "env: env1, env2, env3" in r.stdout
+        groups = dict(ln.split(": ", 1) for ln in r.stdout.split("== Config ==")[0].splitlines() if ": " in ln)
+        assert {"env1", "env2", "env3"} <= set(groups["env"].split(", "))
 
 
 @pytest.mark.parametrize(

@@ -1,0 +1,167 @@
+"""Statistics of the paper's figures and tables, computed from runs.
+
+- Learning curves: per env and method, success rate vs training episodes; mean across seeds with
+  a 90 % confidence band (Student-t on the seed mean, as the paper's shaded regions).
+- Episodes to 80 % success: the first evaluation at or above the threshold; per env x method the
+  median with 20th / 80th percentiles across seeds (the paper's bar figure). A seed that never
+  got there counts as "not reached" (reported, and placed at +inf for the percentiles).
+- Success table: env x controller, success rate of eval runs (pooled episodes, Wilson 90 % CI).
+- Planning table: env x contact model, median and 80th-percentile planning time, share solved.
+- Beyond the paper: rliable's IQM of final success across seeds with stratified-bootstrap CIs.
+"""
+
+from __future__ import annotations
+
+from collections import defaultdict
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import stats
+
+from leaper.analysis.runs import Run
+from leaper.stats import wilson_interval
+
+
+@dataclass
+class Curve:
+    env: str
+    method: str
+    episodes: np.ndarray  # [K] evaluation points shared by every seed
+    mean: np.ndarray
+    low: np.ndarray
+    high: np.ndarray
+    seeds: int
+
+
+def mean_ci(values: np.ndarray, confidence: float = 0.90, axis: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Mean and Student-t interval across `axis` (a single seed gives a zero-width band)."""
+    values = np.asarray(values, dtype=float)
+    n = values.shape[axis]
+    mean = values.mean(axis=axis)
+    if n < 2:
+        return mean, mean.copy(), mean.copy()
+    half = stats.t.ppf(0.5 + confidence / 2, n - 1) * values.std(axis=axis, ddof=1) / np.sqrt(n)
+    return mean, np.clip(mean - half, 0, 1), np.clip(mean + half, 0, 1)
+
+
+def learning_curves(train_runs: list[Run]) -> list[Curve]:
+    groups: dict[tuple[str, str], list[list[dict]]] = defaultdict(list)
+    for run in train_runs:
+        rows = run.metrics()
+        if rows:
+            groups[(run.env, run.method)].append(rows)
+    curves = []
+    for (env, method), seeds in sorted(groups.items()):
+        # Seeds share evaluation points when they share train.eval_every; keep the common prefix.
+        grid = sorted(set.intersection(*(set(r["episodes"] for r in rows) for rows in seeds)))
+        if not grid:
+            continue
+        table = np.array([[{r["episodes"]: r["success_rate"] for r in rows}[e] for e in grid] for rows in seeds])
+        mean, low, high = mean_ci(table)
+        curves.append(Curve(env, method, np.array(grid), mean, low, high, len(seeds)))
+    return curves
+
+
+def episodes_to_success(rows: list[dict], threshold: float = 0.8) -> float:
+    for r in rows:
+        if r["success_rate"] >= threshold:
+            return float(r["episodes"])
+    return float("inf")
+
+
+@dataclass
+class EpisodesToSuccess:
+    env: str
+    method: str
+    per_seed: list[float]  # inf = never reached within the run's budget
+
+    @property
+    def reached(self) -> int:
+        return int(np.isfinite(self.per_seed).sum())
+
+    def percentile(self, q: float) -> float:
+        return float(np.percentile(np.array(self.per_seed, dtype=float), q, method="inverted_cdf"))
+
+
+def episodes_to_threshold(train_runs: list[Run], threshold: float = 0.8) -> list[EpisodesToSuccess]:
+    groups: dict[tuple[str, str], list[float]] = defaultdict(list)
+    for run in train_runs:
+        groups[(run.env, run.method)].append(episodes_to_success(run.metrics(), threshold))
+    return [EpisodesToSuccess(env, method, sorted(v)) for (env, method), v in sorted(groups.items())]
+
+
+@dataclass
+class SuccessCell:
+    successes: int
+    episodes: int
+    runs: int
+
+    @property
+    def rate(self) -> float:
+        return self.successes / self.episodes
+
+    @property
+    def ci90(self) -> tuple[float, float]:
+        return wilson_interval(self.successes, self.episodes, 0.90)
+
+
+def success_table(eval_runs: list[Run]) -> dict[tuple[str, str], SuccessCell]:
+    cells: dict[tuple[str, str], SuccessCell] = {}
+    for run in eval_runs:
+        e = run.json("eval.json")
+        n = int(e["episodes"])
+        k = int(round(float(e["success_rate"]) * n))
+        key = (str(e.get("env", run.env)), str(e.get("controller", run.method)))
+        c = cells.setdefault(key, SuccessCell(0, 0, 0))
+        c.successes, c.episodes, c.runs = c.successes + k, c.episodes + n, c.runs + 1
+    return cells
+
+
+@dataclass
+class PlanningCell:
+    times: list[float]
+    solved: list[bool]
+    lengths: list[int]
+
+    @property
+    def median(self) -> float:
+        return float(np.median(self.times))
+
+    @property
+    def p80(self) -> float:
+        return float(np.percentile(self.times, 80))
+
+
+def planning_table(plan_runs: list[Run]) -> dict[tuple[str, str], PlanningCell]:
+    cells: dict[tuple[str, str], PlanningCell] = {}
+    for run in plan_runs:
+        p = run.json("plan.json")
+        c = cells.setdefault((str(p.get("env", run.env)), str(p.get("contact", run.method))), PlanningCell([], [], []))
+        c.times.append(float(p["planning_time_s"]))
+        c.solved.append(bool(p.get("solved", True)))
+        c.lengths.append(int(p.get("length", p.get("steps", 0)) or 0))
+    return cells
+
+
+def final_success(run: Run) -> float:
+    """A train run's final success: its final evaluation (eval.json)."""
+    return float(run.json("eval.json")["success_rate"])
+
+
+def iqm_by_method(train_runs: list[Run], reps: int = 2000, seed: int = 0) -> dict[tuple[str, str], tuple[float, float, float]]:
+    """rliable IQM of final success across seeds, with a 90 % stratified-bootstrap interval."""
+    from rliable import library as rly
+    from rliable import metrics
+
+    groups: dict[tuple[str, str], list[float]] = defaultdict(list)
+    for run in train_runs:
+        groups[(run.env, run.method)].append(final_success(run))
+    out = {}
+    np.random.seed(seed)  # rliable draws its bootstrap from numpy's global RNG
+    for key, vals in sorted(groups.items()):
+        scores = {key[1]: np.asarray(vals, dtype=float)[:, None]}
+        point, interval = rly.get_interval_estimates(
+            scores, lambda x: np.array([metrics.aggregate_iqm(x)]), reps=reps, confidence_interval_size=0.90
+        )
+        out[key] = (float(point[key[1]][0]), float(interval[key[1]][0, 0]), float(interval[key[1]][1, 0]))
+    return out

@@ -1,0 +1,182 @@
+"""`leaper report`: the paper's figures and tables from run and multirun folders.
+
+Writes into one output folder (built in a temporary folder and renamed into place, so a failed
+report never leaves a half-written one): `report.md`, `learning_curves.png/.svg`,
+`episodes_to_80.png/.svg`, and the tables inside report.md.
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import shutil
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from leaper.analysis import aggregate as agg
+from leaper.analysis.runs import Run, find_runs
+from leaper.errors import ArtifactError
+
+METHOD_ORDER = ["HER", "Weld LeaPER", "QS LeaPER", "Dynamic LeaPER"]
+CONTROLLER_COLUMNS = [("open_loop", "Open-Loop"), ("ilqr", "iLQR"), ("policy", "LeaPER")]
+PAPER_TABLE = {"env1": (0.00, 0.78, 1.00), "env2": (0.06, 0.08, 0.92), "env3": (0.02, 0.14, 0.99)}
+
+
+def _order(method: str) -> tuple[int, str]:
+    return (METHOD_ORDER.index(method) if method in METHOD_ORDER else len(METHOD_ORDER), method)
+
+
+def _save(fig, out: Path, name: str) -> list[str]:
+    files = []
+    for ext in ("png", "svg"):
+        fig.savefig(out / f"{name}.{ext}", dpi=120, bbox_inches="tight")
+        files.append(f"{name}.{ext}")
+    return files
+
+
+def plot_learning_curves(curves: list[agg.Curve], out: Path) -> list[str]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    envs = sorted({c.env for c in curves})
+    fig, axes = plt.subplots(1, len(envs), figsize=(4.2 * len(envs), 3.4), squeeze=False)
+    for ax, env in zip(axes[0], envs):
+        for c in sorted((c for c in curves if c.env == env), key=lambda c: _order(c.method)):
+            ax.plot(c.episodes, c.mean, label=f"{c.method} (n={c.seeds})")
+            ax.fill_between(c.episodes, c.low, c.high, alpha=0.25)
+        ax.set_title(env)
+        ax.set_xlabel("training episodes")
+        ax.set_ylim(-0.02, 1.02)
+        ax.grid(alpha=0.3)
+    axes[0][0].set_ylabel("success rate (mean, 90 % CI)")
+    axes[0][-1].legend(loc="lower right", fontsize=8)
+    files = _save(fig, out, "learning_curves")
+    plt.close(fig)
+    return files
+
+
+def plot_episodes_to_threshold(rows: list[agg.EpisodesToSuccess], out: Path, threshold: float) -> list[str]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    envs = sorted({r.env for r in rows})
+    methods = sorted({r.method for r in rows}, key=_order)
+    width = 0.8 / max(1, len(methods))
+    fig, ax = plt.subplots(figsize=(1.8 + 1.6 * len(envs), 3.4))
+    budget = max([max([e for e in r.per_seed if np.isfinite(e)], default=0.0) for r in rows], default=0.0)
+    for k, method in enumerate(methods):
+        for i, env in enumerate(envs):
+            r = next((r for r in rows if r.env == env and r.method == method), None)
+            if r is None:
+                continue
+            med, lo, hi = r.percentile(50), r.percentile(20), r.percentile(80)
+            x = i + (k - (len(methods) - 1) / 2) * width
+            shown = med if np.isfinite(med) else budget * 1.05
+            ax.bar(x, shown, width, color=f"C{k}", label=method if i == 0 else None, hatch=None if np.isfinite(med) else "//")
+            if np.isfinite(lo):
+                ax.errorbar(x, shown, yerr=[[shown - lo], [(hi if np.isfinite(hi) else budget * 1.05) - shown]], color="k", capsize=3)
+    ax.set_xticks(range(len(envs)), envs)
+    ax.set_ylabel(f"episodes to {threshold:.0%} success\n(median, 20th-80th pct.)")
+    ax.legend(fontsize=8)
+    ax.grid(axis="y", alpha=0.3)
+    files = _save(fig, out, f"episodes_to_{int(threshold * 100)}")
+    plt.close(fig)
+    return files
+
+
+def _fmt_eps(v: float) -> str:
+    return f"{v:.0f}" if np.isfinite(v) else "not reached"
+
+
+def build_report(paths: list[str | Path], out: str | Path, threshold: float = 0.8) -> Path:
+    runs = find_runs(paths)
+    if not runs:
+        raise ArtifactError(f"no run folders (with .hydra/config.yaml) under {', '.join(map(str, paths))}")
+    out = Path(out)
+    tmp = Path(tempfile.mkdtemp(prefix=".report.", dir=out.parent if out.parent.exists() else None))
+    try:
+        md = _write(runs, tmp, threshold, paths)
+        (tmp / "report.md").write_text(md)
+        if out.exists():
+            shutil.rmtree(out)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        shutil.move(str(tmp), str(out))
+    finally:
+        if tmp.exists():
+            shutil.rmtree(tmp, ignore_errors=True)
+    return out / "report.md"
+
+
+def _write(runs: list[Run], out: Path, threshold: float, paths) -> str:
+    ok = [r for r in runs if r.ok]
+    train = [r for r in ok if r.command == "train"]
+    evals = [r for r in ok if r.command == "eval"]
+    plans = [r for r in ok if r.command == "plan"]
+    lines = [
+        "# LeaPER report",
+        "",
+        f"Made by `leaper report` on {time.strftime('%Y-%m-%d %H:%M')} from {', '.join(f'`{p}`' for p in paths)}; "
+        f"machine: {platform.machine()}, {os.cpu_count()} CPUs. {len(runs)} runs found: "
+        f"{len(train)} train, {len(evals)} eval, {len(plans)} plan complete; {len(runs) - len(ok)} incomplete.",
+        "",
+    ]
+    if train:
+        curves = agg.learning_curves(train)
+        files = plot_learning_curves(curves, out)
+        lines += ["## Learning curves", "", f"![learning curves]({files[0]})", "",
+                  "Success rate of the deterministic policy from S (periodic evaluations in `metrics.csv`); "
+                  "mean across seeds with a 90 % Student-t interval.", ""]
+        rows = agg.episodes_to_threshold(train, threshold)
+        files = plot_episodes_to_threshold(rows, out, threshold)
+        lines += [f"## Episodes to {threshold:.0%} success", "", f"![episodes to {threshold:.0%}]({files[0]})", "",
+                  "| env | method | seeds | reached | median | 20th pct. | 80th pct. | per seed |",
+                  "|---|---|---|---|---|---|---|---|"]
+        for r in sorted(rows, key=lambda r: (r.env, _order(r.method))):
+            lines.append(f"| {r.env} | {r.method} | {len(r.per_seed)} | {r.reached} | {_fmt_eps(r.percentile(50))} | "
+                         f"{_fmt_eps(r.percentile(20))} | {_fmt_eps(r.percentile(80))} | {', '.join(_fmt_eps(v) for v in r.per_seed)} |")
+        lines += ["", "## Final success of training runs", "",
+                  "| env | method | seeds | mean final success | IQM (rliable) | IQM 90 % CI (stratified bootstrap) |",
+                  "|---|---|---|---|---|---|"]
+        iqm = agg.iqm_by_method(train)
+        for (env, method), (point, lo, hi) in sorted(iqm.items(), key=lambda kv: (kv[0][0], _order(kv[0][1]))):
+            vals = [agg.final_success(r) for r in train if r.env == env and r.method == method]
+            lines.append(f"| {env} | {method} | {len(vals)} | {np.mean(vals):.2f} | {point:.2f} | [{lo:.2f}, {hi:.2f}] |")
+        lines.append("")
+    if evals:
+        cells = agg.success_table(evals)
+        envs = sorted({e for e, _ in cells})
+        lines += ["## Success rates of controllers (the paper's table)", "",
+                  "Pooled over eval runs; 90 % Wilson interval; the paper's value in parentheses.", "",
+                  "| env | " + " | ".join(name for _, name in CONTROLLER_COLUMNS) + " |",
+                  "|---|" + "---|" * len(CONTROLLER_COLUMNS)]
+        for env in envs:
+            row = []
+            for k, (key, _) in enumerate(CONTROLLER_COLUMNS):
+                c = cells.get((env, key))
+                paper = PAPER_TABLE.get(env, (None,) * 3)[k]
+                ref = f" (paper {paper:.2f})" if paper is not None else ""
+                row.append(f"{c.rate:.2f} [{c.ci90[0]:.2f}, {c.ci90[1]:.2f}], n={c.episodes}{ref}" if c else f"—{ref}")
+            lines.append(f"| {env} | " + " | ".join(row) + " |")
+        lines.append("")
+    if plans:
+        cells = agg.planning_table(plans)
+        lines += ["## Planning time (PC-RRT)", "", "| env | contact | trials | solved | median s | 80th pct. s | mean plan length |",
+                  "|---|---|---|---|---|---|---|"]
+        for (env, contact), c in sorted(cells.items()):
+            lines.append(f"| {env} | {contact} | {len(c.times)} | {np.mean(c.solved):.0%} | {c.median:.2f} | {c.p80:.2f} | {np.mean(c.lengths):.1f} |")
+        lines.append("")
+    bad = [r for r in runs if not r.ok]
+    if bad:
+        lines += ["## Incomplete runs (not in the aggregates above)", "", "| run | command | problems |", "|---|---|---|"]
+        lines += [f"| `{r.path}` | {r.command} | {'; '.join(r.problems)} |" for r in bad]
+        lines.append("")
+    lines += ["## Runs", "", "| run | command | env | method | seed | status |", "|---|---|---|---|---|---|"]
+    lines += [f"| `{r.path}` | {r.command} | {r.env} | {r.method} | {r.seed} | {r.status} |" for r in runs]
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,93 @@
+"""`leaper report` on run folders laid out as the commands write them (contract of DESIGN.md)."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import yaml
+
+from leaper.analysis import aggregate as agg
+from leaper.analysis.runs import find_runs
+
+
+def make_run(folder, command, config, files, status="completed"):
+    (folder / ".hydra").mkdir(parents=True)
+    (folder / ".hydra" / "config.yaml").write_text(yaml.safe_dump(config))
+    (folder / "run.json").write_text(json.dumps({"command": command, "status": status}))
+    for name, text in files.items():
+        (folder / name).write_text(text)
+
+
+def metrics_csv(successes):
+    rows = ["episodes,env_steps,updates,wall_s,success_rate"]
+    rows += [f"{100 * (k + 1)},{5000 * (k + 1)},{2000 * (k + 1)},{10.0 * k},{s}" for k, s in enumerate(successes)]
+    return "\n".join(rows) + "\n"
+
+
+def eval_json(env, controller, rate, n=100):
+    return json.dumps({"controller": controller, "env": env, "episodes": n, "success_rate": rate, "ci90_low": 0, "ci90_high": 1})
+
+
+@pytest.fixture
+def sweep(tmp_path):
+    root = tmp_path / "sweep"
+    curves = {  # (alpha, seed) -> success per 100 episodes
+        (0.0, 0): [0.0, 0.1, 0.5, 0.85], (0.0, 1): [0.0, 0.0, 0.3, 0.6],
+        (0.5, 0): [0.2, 0.9, 0.95, 1.0], (0.5, 1): [0.1, 0.7, 0.85, 1.0],
+    }
+    for k, ((alpha, seed), succ) in enumerate(curves.items()):
+        cfg = {"env": {"name": "env1"}, "reset": {"alpha": alpha, "plan": None}, "planner": {"contact": "quasistatic"}, "seed": seed}
+        make_run(root / f"{k}_alpha={alpha},seed={seed}", "train", cfg,
+                 {"metrics.csv": metrics_csv(succ), "eval.json": eval_json("env1", "policy", succ[-1])})
+    cfg = {"env": {"name": "env1"}, "reset": {"alpha": 0.5}, "planner": {"contact": "weld"}, "seed": 0}
+    make_run(root / "4_weld", "train", cfg, {"metrics.csv": metrics_csv([0.0, 0.8, 0.9, 0.95]), "eval.json": eval_json("env1", "policy", 0.95)})
+    make_run(root / "5_killed", "train", cfg, {"metrics.csv": metrics_csv([0.1])}, status="running")
+    for k, (ctrl, rate) in enumerate([("open_loop", 0.1), ("ilqr", 0.5), ("policy", 0.97)]):
+        make_run(tmp_path / "evals" / str(k), "eval", {"env": {"name": "env1"}, "controller": {"name": ctrl}},
+                 {"eval.json": eval_json("env1", ctrl, rate)})
+    for k, t in enumerate([0.5, 1.0, 2.0]):
+        make_run(tmp_path / "plans" / str(k), "plan", {"env": {"name": "env1"}, "planner": {"contact": "weld"}},
+                 {"plan.json": json.dumps({"env": "env1", "contact": "weld", "planning_time_s": t, "solved": True, "length": 30}),
+                  "plan.npz": ""})
+    return tmp_path
+
+
+def test_runs_are_classified_from_their_config(sweep):
+    runs = find_runs([sweep])
+    methods = sorted(r.method for r in runs if r.command == "train")
+    assert methods == ["HER", "HER", "QS LeaPER", "QS LeaPER", "Weld LeaPER", "Weld LeaPER"]
+    killed = [r for r in runs if not r.ok]
+    assert len(killed) == 1 and "status running" in killed[0].problems and "missing eval.json" in killed[0].problems
+
+
+def test_aggregates(sweep):
+    train = [r for r in find_runs([sweep]) if r.command == "train" and r.ok]
+    curves = {c.method: c for c in agg.learning_curves(train)}
+    np.testing.assert_allclose(curves["QS LeaPER"].mean, [0.15, 0.8, 0.9, 1.0])
+    assert curves["QS LeaPER"].seeds == 2 and np.all(curves["QS LeaPER"].low <= curves["QS LeaPER"].mean)
+    eps = {r.method: r.per_seed for r in agg.episodes_to_threshold(train, 0.8)}
+    assert eps["QS LeaPER"] == [200.0, 300.0]
+    assert eps["HER"] == [400.0, float("inf")]  # one seed never reached 80 %: reported, not dropped
+
+
+def test_report_cli_writes_figures_and_every_run(sweep):
+    r = subprocess.run([sys.executable, "-m", "leaper.cli.main", "report", str(sweep)], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    out = sweep / "report"
+    md = (out / "report.md").read_text()
+    for f in ("learning_curves.png", "learning_curves.svg", "episodes_to_80.png", "episodes_to_80.svg"):
+        assert (out / f).stat().st_size > 1000
+    listing = md.split("## Runs")[1]
+    assert listing.count("| train |") == 6 and listing.count("| eval |") == 3 and listing.count("| plan |") == 3
+    assert "5_killed" in md.split("## Incomplete runs")[1]
+    assert "| env1 | 0.10 [" in md  # open-loop column of the controller table
+    assert "| env1 | weld | 3 | 100% | 1.00 |" in md
+    assert "| env1 | HER | 2 | 1 | 400 |" in md
+
+
+def test_report_of_nothing_is_an_error(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "leaper.cli.main", "report", str(tmp_path)], capture_output=True, text=True, timeout=60)
+    assert r.returncode != 0 and "no run folders" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "report").exists()
