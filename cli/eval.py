@@ -1,12 +1,39 @@
-"""`leaper eval`."""
+"""`leaper eval`: the success rate of a controller under randomised physics.
 
-from leaper.cli.common import hydra_command
+Examples:
+  leaper eval env=env1 controller=open_loop plan=outputs/plan/<date>/<time>/plan.npz eval.episodes=100
+  leaper eval env=env1 controller=ilqr plan=<plan.npz> eval.obs_noise=true eval.action_delay=1
+  leaper eval env=env2 controller=policy checkpoint=outputs/train/<date>/<time>
+"""
+
+from leaper.cli.common import INFO_FLAGS, _job_overrides, compose_typed, fail, hydra_command
 from leaper.config import EvalCommand
 from leaper.errors import LeaperError
 
 
 def work(cfg: EvalCommand, run_dir):
-    raise LeaperError("leaper eval is not built yet (issue #5)")
+    from leaper.evaluation import run_eval
+
+    r = run_eval(cfg, run_dir)
+    print(f"leaper eval: {r.controller} on {r.env}: success {r.successes}/{r.episodes} = {r.success_rate:.2f} "
+          f"(90% CI {r.ci90_low:.2f}-{r.ci90_high:.2f}), mean final distance {r.mean_final_distance:.3f} m -> {run_dir}/eval.json")
+    return r.success_rate
 
 
-main = hydra_command("eval", EvalCommand, work)
+_hydra_main = hydra_command("eval", EvalCommand, work)
+
+
+def main(argv: list[str]) -> None:
+    # The inputs of every job (checkpoint, plan and its env) are checked before Hydra makes a run
+    # folder; this is not in EvalCommand.validate because composing the bare config must work.
+    if not any(a in INFO_FLAGS for a in argv):
+        from leaper.evaluation import check_inputs
+
+        try:
+            for job in _job_overrides(argv):
+                check_inputs(compose_typed("eval", EvalCommand, job))
+        except LeaperError as exc:
+            fail("eval", exc)
+        except Exception:
+            pass  # override syntax errors: reported by hydra_command's own validation below
+    _hydra_main(argv)

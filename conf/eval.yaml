@@ -10,9 +10,11 @@ eval:
   randomise: true          # randomised physics as in training (env.randomisation)
   obs_noise: false         # add the env's observation noise
   action_delay: 0          # apply each action this many control steps late (robustness beyond the paper)
+  record_episodes: 100     # at most this many episodes are drawn in eval.rrd and written to rollouts.mcap
 checkpoint: null           # controller=policy: a run folder of leaper train or a checkpoint file
 plan: null                 # controller=open_loop|ilqr: a plan.npz (default: the cached plan of env + planner)
-seed: 1000                 # evaluation seed, distinct from training seeds
+seed: 1000                 # evaluation seed, distinct from training seeds: episode i draws start and physics from (seed, i)
+plan_seed: 0               # planner seed of the cached plan used when plan= is not given
 cache_dir: outputs/plan_cache  # plan cache (shared with leaper plan)
 hydra:
   help:

@@ -15,6 +15,7 @@ from omegaconf.errors import OmegaConfBaseException
 
 from leaper.ablation.config import AblationConfig
 from leaper.control.config import ControllerConfig, EvalConfig
+from leaper.envs.cartpole import CartPoleConfig
 from leaper.envs.config import EnvConfig
 from leaper.errors import ConfigError
 from leaper.learning.config import AgentConfig, ResetConfig, TrainConfig
@@ -54,11 +55,13 @@ class EvalCommand:
     plan: str | None = None
     seed: int = 1000
     cache_dir: str = "outputs/plan_cache"
+    plan_seed: int = 0  # planner seed of the cached plan used when plan= is not given
 
 
 @dataclass
 class AblateCommand:
-    reset: ResetConfig = field(default_factory=ResetConfig)
+    # The reset mixture is not a key here: the study sets it per panel and ratio (leaper.ablation.mixtures).
+    env: CartPoleConfig = field(default_factory=CartPoleConfig)
     agent: AgentConfig = field(default_factory=AgentConfig)
     ablate: AblationConfig = field(default_factory=AblationConfig)
     seed: int = 0
@@ -79,6 +82,7 @@ def to_typed(cfg: DictConfig, schema: type[T]) -> T:
     """Merge a composed Hydra config into a command schema and validate every part."""
     data = OmegaConf.to_container(cfg, resolve=True)
     data.pop("hydra", None)
+    check_env_kind(data, schema)
     try:
         merged = OmegaConf.merge(OmegaConf.structured(schema), data)
         obj = OmegaConf.to_object(merged)
@@ -86,6 +90,21 @@ def to_typed(cfg: DictConfig, schema: type[T]) -> T:
         raise ConfigError(f"bad config: {_one_line(exc)}") from None
     validate(obj)
     return obj
+
+
+def check_env_kind(data: dict, schema: type) -> None:
+    """conf/env holds rearrangement scenes and CartPole; each command takes only its kind.
+
+    Without this check a mismatch surfaces as a schema error about some key of the other kind.
+    """
+    env = data.get("env")
+    if not isinstance(env, dict) or not any(f.name == "env" for f in fields(schema)):
+        return
+    name = env.get("name")
+    if schema is AblateCommand and name != "cartpole":
+        raise ConfigError(f"env={name}: leaper ablate runs the CartPole study only; use env=cartpole (the default)")
+    if schema is not AblateCommand and name == "cartpole":
+        raise ConfigError("env=cartpole: CartPole is the `leaper ablate` study's env; this command needs env=env1|env2|env3")
 
 
 def validate(obj) -> None:

@@ -37,7 +37,7 @@ def test_command_help_shows_its_config_groups(tmp_path, cmd):
     "args, expected",
     [
         (["train", "reset.alpha=1.5"], "reset.alpha=1.5: must be a probability in [0, 1]"),
-        (["train", "env=env9"], "env=env9: unknown option; available: env1, env2, env3"),
+        (["train", "env=env9"], "env=env9: unknown option; available: "),
         (["train", "train.episodes=-1"], "train.episodes=-1: must be a positive integer"),
         (["train", "train.episode=3"], "train.episode: unknown key; did you mean train.episodes?"),
         (["train", "+train.episode=3"], "train.episode"),

@@ -1,5 +1,14 @@
-# The plan run open-loop in MuJoCo: a velocity controller tracks the plan's hand states (give plan=<plan.npz>).
+# The paper's "Open-Loop": the plan run in MuJoCo by a velocity controller that tracks the plan's
+# hand states, u = u_plan + tracking_gain * (hand_plan - hand) / dt. Give plan=<plan.npz>.
 name: open_loop            # controller kind
+tracking_gain: 0.5         # 1 = dead-beat (reach the planned hand pose in one step); 0 = replay the plan's velocities
 iterations: 30             # (iLQR only)
 tol: 0.0001                # (iLQR only)
-fd_eps: 1.0e-06            # (iLQR only)
+fd_eps: 0.001              # (iLQR only)
+linearization: step        # (iLQR only)
+w_hand: 1.0                # (iLQR only)
+w_target: 10.0             # (iLQR only)
+w_cubes: 0.1               # (iLQR only)
+w_velocity: 0.01           # (iLQR only)
+w_control: 0.1             # (iLQR only)
+w_terminal: 100.0          # (iLQR only)

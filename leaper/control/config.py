@@ -12,16 +12,38 @@ CONTROLLERS = ("policy", "open_loop", "ilqr")
 @dataclass
 class ControllerConfig:
     name: str = "policy"
+    # open_loop: velocity command = plan velocity + tracking_gain * (planned hand pose - hand pose) / dt
+    tracking_gain: float = 0.5
     # iLQR (used when name == "ilqr")
     iterations: int = 30
     tol: float = 1e-4
-    fd_eps: float = 1e-6
+    fd_eps: float = 1e-3
+    linearization: str = "step"  # step: central differences of the 0.1 s step | chain: substep mjd_transitionFD chained
+    w_hand: float = 1.0  # cost of 1 cm / 0.1 rad of hand error
+    w_target: float = 10.0  # cost of 1 cm / 0.1 rad of target error
+    w_cubes: float = 0.1  # cost of 1 cm / 0.1 rad of error of the other two cubes
+    w_velocity: float = 0.01  # cost of 0.1 m/s (rad/s) of any joint velocity
+    w_control: float = 0.1  # cost of a control at its limit, deviating from the plan's control
+    w_terminal: float = 100.0  # extra cost of 1 cm of final target error (the plan ends at the goal)
 
     def validate(self) -> "ControllerConfig":
         if self.name not in CONTROLLERS:
             raise ConfigError(f"controller={self.name!r}: must be one of {', '.join(CONTROLLERS)}")
         if self.iterations < 1:
             raise ConfigError(f"controller.iterations={self.iterations}: must be >= 1")
+        if not self.tol > 0:
+            raise ConfigError(f"controller.tol={self.tol}: must be > 0")
+        if self.linearization not in ("step", "chain"):
+            raise ConfigError(f"controller.linearization={self.linearization!r}: must be step or chain")
+        if not 0 < self.fd_eps < 1e-2:
+            raise ConfigError(f"controller.fd_eps={self.fd_eps}: must be in (0, 1e-2)")
+        if not 0 <= self.tracking_gain <= 1:
+            raise ConfigError(f"controller.tracking_gain={self.tracking_gain}: must be in [0, 1] (1 = dead-beat)")
+        for key in ("w_hand", "w_target", "w_cubes", "w_velocity", "w_terminal"):
+            if getattr(self, key) < 0:
+                raise ConfigError(f"controller.{key}={getattr(self, key)}: must be >= 0")
+        if not self.w_control > 0:
+            raise ConfigError(f"controller.w_control={self.w_control}: must be > 0 (iLQR needs a positive control cost)")
         return self
 
 
@@ -32,6 +54,7 @@ class EvalConfig:
     randomise: bool = True
     obs_noise: bool = False
     action_delay: int = 0
+    record_episodes: int = 100  # at most this many episodes go into eval.rrd and rollouts.mcap
 
     def validate(self) -> "EvalConfig":
         if self.episodes < 1:
@@ -40,4 +63,6 @@ class EvalConfig:
             raise ConfigError(f"eval.num_envs={self.num_envs}: must be a positive integer")
         if self.action_delay < 0:
             raise ConfigError(f"eval.action_delay={self.action_delay}: must be >= 0 control steps")
+        if self.record_episodes < 0:
+            raise ConfigError(f"eval.record_episodes={self.record_episodes}: must be >= 0")
         return self

@@ -1,0 +1,72 @@
+"""iLQR time on an Env 1 plan: seconds per iteration and to convergence (prints JSON).
+
+  .venv/bin/python benchmarks/ilqr_time.py [--plan PLAN.npz] [--iterations 30] [--linearization step|chain]
+
+Without --plan it plans Env 1 with PC-RRT (seed 0, the cached `get_plan`). Target: a converged
+tracking controller for a 50-step plan in <= 60 s on a 2-core CPU.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import time
+
+import numpy as np
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--plan", default=None)
+    ap.add_argument("--env", default="env1")
+    ap.add_argument("--iterations", type=int, default=30)
+    ap.add_argument("--linearization", default="step", choices=["step", "chain"])
+    ap.add_argument("--fd-eps", type=float, default=1e-3)
+    args = ap.parse_args()
+
+    from leaper.cli.common import compose_typed
+    from leaper.config import EvalCommand
+    from leaper.control.controllers import ILQRController, plan_horizon
+    from leaper.planning.plan import Plan
+    from leaper.scene import Scene
+
+    cfg = compose_typed("eval", EvalCommand, [f"env={args.env}", "controller=ilqr", f"controller.iterations={args.iterations}",
+                                              f"controller.linearization={args.linearization}", f"controller.fd_eps={args.fd_eps}",
+                                              *( [f"plan={args.plan}"] if args.plan else [] )])
+    scene = Scene.from_config(cfg.env)
+    if args.plan:
+        plan = Plan.load(args.plan)
+    else:
+        from leaper.planning import get_plan
+
+        plan = get_plan(scene, cfg.planner, cfg.plan_seed, cfg.cache_dir)
+    horizon = plan_horizon(scene, plan)
+    per_iter = []
+    last = [time.perf_counter()]
+
+    def progress(i, J, mu):
+        now = time.perf_counter()
+        per_iter.append({"iteration": i, "cost": J, "mu": mu, "seconds": now - last[0]})
+        last[0] = now
+
+    t0 = time.perf_counter()
+    ctrl = ILQRController(scene, plan, cfg.controller, progress=progress, horizon=horizon)
+    total = time.perf_counter() - t0
+    r = ctrl.result
+    out = {
+        "benchmark": "ilqr_time", "env": args.env, "plan_steps": len(plan), "horizon": horizon,
+        "plan_contact": plan.meta.get("contact"), "linearization": args.linearization, "fd_eps": args.fd_eps,
+        "state_dim": int(ctrl.dynamics.n), "iterations": r.iterations, "converged": r.converged, "reason": r.reason,
+        "cost_initial": r.costs[0], "cost_final": r.cost, "seconds_total": total,
+        "seconds_per_iteration": r.seconds_per_iteration, "linearize_seconds": r.linearize_seconds,
+        "seconds_per_iteration_scaled_to_50_steps": r.seconds_per_iteration * 50 / horizon,
+        "per_iteration": per_iter, "gain_abs_max": float(np.abs(r.K).max()),
+        "machine": {"cpus": os.cpu_count(), "python": platform.python_version(), "loadavg_1min": os.getloadavg()[0]},
+    }
+    print(json.dumps(out, indent=2))
+
+
+if __name__ == "__main__":
+    main()

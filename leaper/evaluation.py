@@ -1,0 +1,214 @@
+"""Evaluation: the success rate of any controller under randomised physics, with a 90 % Wilson interval.
+
+One function, `evaluate(env, controller, episodes, seed)`, for the learned policy, the open-loop
+plan and iLQR. Episode i draws its start state from S and its physics from the generator
+`default_rng([seed, i])`, whatever the batch size: every controller evaluated with the same seed
+faces exactly the same episodes (paired comparison), and no training seed touches them.
+Success is the environment's: the target inside the goal disc at the episode's last step, with
+no simulator fault.
+
+`run_eval(cfg, run_dir)` is `leaper eval`: it resolves the plan or checkpoint, builds the
+controller, evaluates, and writes `eval.rrd`, `rollouts.mcap` and then `eval.json` (last, atomically:
+a folder with an `eval.json` holds a complete evaluation).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from leaper.errors import ArtifactError, ConfigError
+from leaper.stats import wilson_interval
+
+if TYPE_CHECKING:
+    from leaper.config import EvalCommand
+    from leaper.planning.plan import Plan
+
+
+@dataclass
+class EpisodeResult:
+    episode: int
+    success: bool
+    final_distance: float  # m, target centre to goal at the last step
+    min_distance: float  # m, closest the target came to the goal during the episode
+    fault: bool  # the simulator reported a fault (counted as a failure)
+    start: list  # the C-state [4, 3] the episode started in
+    physics: dict  # the episode's physics draw (cube masses, frictions)
+
+
+@dataclass
+class EvalResult:
+    controller: str
+    env: str
+    episodes: int
+    successes: int
+    success_rate: float
+    ci90_low: float
+    ci90_high: float
+    mean_final_distance: float
+    faults: int
+    seed: int
+    settings: dict
+    per_episode: list[EpisodeResult]
+    wall_s: float
+    states: np.ndarray = field(repr=False)  # [episodes, horizon+1, 4, 3] C-states of every episode
+
+    def to_json(self) -> dict[str, Any]:
+        d = {k: v for k, v in asdict(self).items() if k not in ("states", "per_episode")}
+        d["per_episode"] = [asdict(e) for e in self.per_episode]
+        return d
+
+
+def episode_rng(seed: int, episode: int) -> np.random.Generator:
+    return np.random.default_rng([int(seed), int(episode)])
+
+
+def evaluate(env, controller, episodes: int, seed: int, action_delay: int = 0) -> EvalResult:
+    """Run `episodes` episodes of `controller` in `env` (batched over env.num_envs); see the module docstring.
+
+    `action_delay` = d applies the action computed at step t at step t + d (zero velocity before):
+    a stale-action robustness test beyond the paper. The env's own settings decide randomised
+    physics and observation noise.
+    """
+    t0 = time.perf_counter()
+    B, H = env.num_envs, env.horizon
+    scene = env.scene
+    states = np.empty((episodes, H + 1, *env.state_shape))
+    results: list[EpisodeResult] = []
+    for first in range(0, episodes, B):
+        ids = list(range(first, first + B))  # ids >= episodes fill a last partial batch and are dropped
+        starts = []
+        for j, ep in enumerate(ids):
+            rng = episode_rng(seed, ep)
+            start = scene.sample_start(rng, 1)
+            env.set_rng_state(rng.bit_generator.state)  # the episode's physics (and obs noise) come from its own stream
+            mask = np.zeros(B, dtype=bool)
+            mask[j] = True
+            env.reset(states=start, mask=mask)
+            starts.append(start[0])
+        controller.reset(env, None)
+        obs = env.observe()
+        traj = [env.get_states()]
+        queue = [np.zeros((B, env.action_dim))] * action_delay
+        min_dist = scene.goal_distance(traj[0])
+        for t in range(H):
+            queue.append(np.asarray(controller.act(obs, t), dtype=np.float64).reshape(B, env.action_dim))
+            step = env.step(queue.pop(0))
+            obs = {"observation": step.obs, "achieved_goal": step.achieved_goal, "desired_goal": step.desired_goal}
+            traj.append(env.get_states())
+            min_dist = np.minimum(min_dist, scene.goal_distance(traj[-1]))
+        traj = np.stack(traj, axis=1)
+        final = scene.goal_distance(traj[:, -1])
+        for j, ep in enumerate(ids):
+            if ep >= episodes:
+                continue
+            states[ep] = traj[j]
+            results.append(EpisodeResult(
+                episode=ep, success=bool(step.success[j]), final_distance=float(final[j]),
+                min_distance=float(min_dist[j]), fault=bool(step.fault[j]), start=starts[j].tolist(),
+                physics=env.physics[j],
+            ))
+    n_ok = sum(r.success for r in results)
+    low, high = wilson_interval(n_ok, episodes, 0.90)
+    return EvalResult(
+        controller=controller.name, env=scene.name, episodes=episodes, successes=n_ok,
+        success_rate=n_ok / episodes, ci90_low=low, ci90_high=high,
+        mean_final_distance=float(np.mean([r.final_distance for r in results])),
+        faults=sum(r.fault for r in results), seed=int(seed),
+        settings={"randomise": bool(env.randomise), "obs_noise": bool(env.obs_noise), "action_delay": int(action_delay),
+                  "num_envs": B, "horizon": H, "goal_radius": scene.goal_radius},
+        per_episode=results, wall_s=time.perf_counter() - t0, states=states,
+    )
+
+
+# --- leaper eval -----------------------------------------------------------------------------
+def check_inputs(cfg: "EvalCommand") -> None:
+    """Input errors of `leaper eval`, raised before any run folder exists (cli/eval.py calls it per job)."""
+    name = cfg.controller.name
+    if name == "policy":
+        if cfg.checkpoint is None:
+            raise ConfigError("controller=policy needs checkpoint=<run folder of leaper train or a checkpoint file>")
+        if not Path(cfg.checkpoint).exists():
+            raise ArtifactError(f"checkpoint={cfg.checkpoint}: no such file or folder")
+    elif cfg.plan is not None:
+        from leaper.planning.plan import Plan
+
+        Plan.load(cfg.plan).check_env(cfg.env.name)
+    else:
+        try:
+            from leaper.planning import get_plan  # noqa: F401
+        except ImportError:
+            raise ConfigError(f"controller={name} needs plan=<plan.npz> (the planner to make one is not available)") from None
+
+
+def resolve_plan(cfg: "EvalCommand", scene) -> "Plan | None":
+    from leaper.planning.plan import Plan
+
+    if cfg.plan is not None:
+        plan = Plan.load(cfg.plan)
+        plan.meta.setdefault("path", str(cfg.plan))
+    elif cfg.controller.name == "policy":
+        return None
+    else:
+        from leaper.planning import get_plan
+
+        plan = get_plan(scene, cfg.planner, cfg.plan_seed, cfg.cache_dir)
+    plan.check_env(scene.name)
+    return plan
+
+
+def run_eval(cfg: "EvalCommand", run_dir: Path) -> EvalResult:
+    from leaper.control.controllers import make_controller, plan_horizon
+    from leaper.envs.rearrangement import RearrangementEnv
+    from leaper.scene import Scene
+
+    run_dir = Path(run_dir)
+    scene = Scene.from_config(cfg.env)
+    plan = resolve_plan(cfg, scene)
+    horizon = scene.horizon if cfg.controller.name == "policy" else plan_horizon(scene, plan)
+    t0 = time.perf_counter()
+    controller = make_controller(cfg.controller, scene, plan=plan, checkpoint=cfg.checkpoint, horizon=horizon)
+    setup_s = time.perf_counter() - t0
+    env = RearrangementEnv(scene, num_envs=min(cfg.eval.num_envs, cfg.eval.episodes), seed=cfg.seed,
+                           randomise=cfg.eval.randomise, obs_noise=cfg.eval.obs_noise)
+    env.horizon = horizon  # plan-following baselines run as long as their plan (see plan_horizon)
+    try:
+        result = evaluate(env, controller, cfg.eval.episodes, cfg.seed, cfg.eval.action_delay)
+    finally:
+        env.close()
+    result.settings.update(controller_setup_s=setup_s, checkpoint=cfg.checkpoint, controller_config=asdict(cfg.controller))
+    if plan is not None:
+        result.settings["plan"] = {k: plan.meta.get(k) for k in ("path", "env", "contact", "seed", "solved", "goal_distance_m")}
+        result.settings["plan"]["steps"] = len(plan)
+    info = getattr(controller, "info", None)
+    if callable(info):
+        result.settings["controller_info"] = info()
+    from leaper.viz.eval_viz import write_eval_recording, write_rollouts_mcap
+
+    n_rec = min(cfg.eval.record_episodes, result.episodes)
+    write_eval_recording(run_dir / "eval.rrd", scene, result, plan, n_rec, recording_id=run_dir.name)
+    write_rollouts_mcap(run_dir / "rollouts.mcap", scene, result, n_rec)
+    _write_json_atomic(run_dir / "eval.json", result.to_json())
+    return result
+
+
+def _write_json_atomic(path: Path, data: dict) -> None:
+    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
+    tmp.write_text(json.dumps(data, indent=2, default=_plain) + "\n")
+    os.replace(tmp, path)
+
+
+def _plain(o):
+    if isinstance(o, np.generic):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, Path):
+        return str(o)
+    raise TypeError(f"not JSON serialisable: {type(o).__name__}")

@@ -1,0 +1,29 @@
+"""Small statistics shared by training and evaluation: the Wilson interval of a success rate."""
+
+from __future__ import annotations
+
+import math
+from statistics import NormalDist
+
+
+def wilson_interval(successes: int, trials: int, confidence: float = 0.90) -> tuple[float, float]:
+    """Wilson score interval of a binomial proportion (two-sided, `confidence` = 0.90 gives the 90 % CI).
+
+    Chosen over the normal (Wald) interval because it stays inside [0, 1] and is not degenerate at
+    0 % or 100 % success, which is where trained policies and open-loop baselines often sit.
+    """
+    if trials <= 0:
+        raise ValueError(f"wilson_interval needs trials > 0, got {trials}")
+    if not 0 <= successes <= trials:
+        raise ValueError(f"wilson_interval needs 0 <= successes <= trials, got {successes}/{trials}")
+    if not 0 < confidence < 1:
+        raise ValueError(f"confidence must be in (0, 1), got {confidence}")
+    z = NormalDist().inv_cdf(0.5 + confidence / 2)
+    p = successes / trials
+    denom = 1 + z * z / trials
+    centre = (p + z * z / (2 * trials)) / denom
+    half = z * math.sqrt(p * (1 - p) / trials + z * z / (4 * trials * trials)) / denom
+    # Rounding can push an end a hair past the exact 0 / 1 it should hit.
+    low = 0.0 if successes == 0 else max(0.0, centre - half)
+    high = 1.0 if successes == trials else min(1.0, centre + half)
+    return low, high

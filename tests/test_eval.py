@@ -1,0 +1,104 @@
+"""`evaluate` and `leaper eval`: seeded paired episodes, Wilson interval, artifacts, one-line errors."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from leaper.control.controllers import OpenLoopController
+from leaper.envs.rearrangement import RearrangementEnv
+from leaper.evaluation import evaluate
+from leaper.learning.scripted import scripted_push_plan
+from leaper.stats import wilson_interval
+
+
+class StandStill:
+    name = "stand_still"
+
+    def reset(self, env, mask=None):
+        pass
+
+    def act(self, obs, t):
+        return np.zeros((len(obs["observation"]), 3))
+
+
+@pytest.fixture(scope="module")
+def plan_file(scene1, tmp_path_factory):
+    folder = tmp_path_factory.mktemp("plan")
+    scripted_push_plan(scene1).save(folder)
+    return folder / "plan.npz"
+
+
+def test_episodes_do_not_depend_on_the_batch_size(scene1):
+    results = []
+    for b in (1, 3):
+        env = RearrangementEnv(scene1, num_envs=b, randomise=True, threads=1)
+        results.append(evaluate(env, StandStill(), episodes=4, seed=7))
+        env.close()
+    a, b = results
+    np.testing.assert_allclose(a.states, b.states)  # same start states and physics per episode
+    assert [e.physics for e in a.per_episode] == [e.physics for e in b.per_episode]
+    assert a.per_episode[0].physics != a.per_episode[1].physics  # and physics is randomised per episode
+    assert a.successes == 0 and a.success_rate == 0.0  # standing still never pushes the target to the goal
+    assert (a.ci90_low, a.ci90_high) == pytest.approx(wilson_interval(0, 4))
+
+
+def test_open_loop_plan_reaches_the_goal_and_an_action_delay_is_applied(scene1):
+    plan = scripted_push_plan(scene1)
+    env = RearrangementEnv(scene1, num_envs=2, randomise=False, threads=1)
+    ok = evaluate(env, OpenLoopController(scene1, plan), episodes=2, seed=0)
+    late = evaluate(env, OpenLoopController(scene1, plan), episodes=2, seed=0, action_delay=3)
+    env.close()
+    assert ok.successes == 2 and ok.mean_final_distance < scene1.goal_radius
+    # With a 3-step delay the hand stands still for 3 steps first.
+    np.testing.assert_allclose(late.states[:, 3, 0], late.states[:, 0, 0], atol=1e-4)
+    assert not np.allclose(ok.states[:, 3, 0], ok.states[:, 0, 0], atol=1e-4)
+    assert late.settings["action_delay"] == 3
+
+
+def leaper(*args, cwd=None):
+    return subprocess.run([sys.executable, "-m", "leaper.cli.main", "eval", *args], capture_output=True, text=True, cwd=cwd, timeout=300)
+
+
+def test_leaper_eval_writes_eval_json_rrd_and_mcap(plan_file, tmp_path):
+    run = tmp_path / "run"
+    p = leaper("env=env1", "controller=open_loop", f"plan={plan_file}", "eval.episodes=3", "eval.num_envs=3", f"hydra.run.dir={run}")
+    assert p.returncode == 0, p.stderr
+    data = json.loads((run / "eval.json").read_text())
+    for key in ("controller", "env", "episodes", "success_rate", "ci90_low", "ci90_high", "mean_final_distance", "per_episode", "seed", "settings"):
+        assert key in data
+    assert data["controller"] == "open_loop" and data["env"] == "env1" and data["episodes"] == 3
+    assert data["settings"]["randomise"] is True and len(data["per_episode"]) == 3
+    assert data["ci90_low"] <= data["success_rate"] <= data["ci90_high"]
+
+    from rerun.chunk import RrdReader
+
+    entities = {c.entity_path for c in RrdReader(str(run / "eval.rrd")).stream().to_chunks()}
+    assert "/plan/target" in entities and any(e.startswith("/eval/targets/") for e in entities)
+    from leaper.viz.common import read_mcap
+
+    topics = read_mcap(run / "rollouts.mcap")
+    assert len(topics) == 3 and all(len(m) == data["settings"]["horizon"] + 1 for m in topics.values())
+
+
+@pytest.mark.parametrize("args, message", [
+    (["controller=policy"], "checkpoint"),
+    (["controller=policy", "checkpoint=/nonexistent/run"], "no such file"),
+    (["controller=teleport"], "controller=teleport"),
+    (["controller=open_loop", "plan=/nonexistent/plan.npz"], "no plan"),
+])
+def test_bad_input_fails_with_one_line_and_no_run_folder(tmp_path, args, message):
+    run = tmp_path / "run"
+    p = leaper("env=env1", *args, f"hydra.run.dir={run}")
+    assert p.returncode != 0
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1 and message in lines[0], p.stderr
+    assert not run.exists()
+
+
+def test_a_plan_for_another_env_is_refused(plan_file, tmp_path):
+    run = tmp_path / "run"
+    p = leaper("env=env2", "controller=ilqr", f"plan={plan_file}", f"hydra.run.dir={run}")
+    assert p.returncode != 0 and "made for env1" in p.stderr and not (run / "eval.json").exists()

@@ -1,0 +1,101 @@
+"""The generic iLQR: exact on linear-quadratic problems (scipy's Riccati solver), monotone on a nonlinear one."""
+
+import numpy as np
+import pytest
+from scipy.linalg import solve_discrete_are
+
+from leaper.control.ilqr import FunctionDynamics, QuadraticCost, ilqr, rollout
+
+
+def linear_system():
+    # A lightly unstable double integrator with a cross-coupled input: a non-trivial Riccati solution.
+    dt = 0.1
+    A = np.array([[1.0, dt, 0.0], [0.05, 1.0, dt], [0.0, 0.0, 1.02]])
+    B = np.array([[0.0, 0.0], [dt, 0.02], [0.01, dt]])
+    Q = np.diag([1.0, 0.5, 0.2])
+    R = np.diag([0.1, 0.3])
+    return A, B, Q, R
+
+
+def test_linear_system_gains_equal_the_discrete_riccati_lqr_gains():
+    A, B, Q, R = linear_system()
+    P = solve_discrete_are(A, B, Q, R)
+    K_lqr = np.linalg.solve(R + B.T @ P @ B, B.T @ P @ A)  # u = -K_lqr x
+    T = 40
+    dyn = FunctionDynamics(lambda x, u, t: A @ x + B @ u, lambda x, u, t: (A, B))
+    # Terminal weight = the Riccati solution P makes the finite-horizon gains stationary at K_lqr.
+    cost = QuadraticCost(Q=Q, R=R, Q_f=P, x_ref=np.zeros((T + 1, 3)), u_ref=np.zeros((T, 2)))
+    x0 = np.array([1.0, -0.5, 0.3])
+    res = ilqr(dyn, cost, x0, np.zeros((T, 2)), max_iterations=10, tol=1e-10)
+    assert res.converged
+    for t in range(T):
+        np.testing.assert_allclose(res.K[t], -K_lqr, rtol=1e-6, atol=1e-8)
+    # The optimal trajectory is the closed-loop LQR trajectory, and its cost is x0' P x0 / 2.
+    x = x0.copy()
+    for t in range(T):
+        np.testing.assert_allclose(res.U[t], -K_lqr @ x, atol=1e-6)
+        x = A @ x + B @ res.U[t]
+    assert res.cost == pytest.approx(0.5 * x0 @ P @ x0, rel=1e-6)
+    # Linear dynamics + quadratic cost: one Newton step is exact, the second finds nothing to improve.
+    assert res.costs[1] == pytest.approx(res.cost, rel=1e-9)
+    assert res.iterations <= 3
+
+
+class Pendulum:
+    """A torque-limited damped pendulum (theta = 0 hanging down), Euler-discretised; analytic Jacobians."""
+
+    dt, g, l, b = 0.05, 9.81, 1.0, 0.1
+
+    def step(self, x, u, t):
+        th, w = x
+        acc = -self.g / self.l * np.sin(th) - self.b * w + u[0]
+        return np.array([th + self.dt * w, w + self.dt * acc])
+
+    def linearize(self, x, u, t):
+        th, _ = x
+        A = np.array([[1.0, self.dt], [-self.dt * self.g / self.l * np.cos(th), 1.0 - self.dt * self.b]])
+        B = np.array([[0.0], [self.dt]])
+        return A, B
+
+
+def test_pendulum_swing_up_cost_decreases_monotonically_and_converges():
+    T = 80
+    dyn = Pendulum()
+    x_ref = np.tile([np.pi, 0.0], (T + 1, 1))
+    cost = QuadraticCost(Q=np.diag([0.1, 0.01]), R=np.array([[0.01]]), Q_f=np.diag([100.0, 10.0]),
+                         x_ref=x_ref, u_ref=np.zeros((T, 1)))
+    x0 = np.array([0.0, 0.0])
+    u0 = np.full((T, 1), 0.5)
+    seen = []
+    res = ilqr(dyn, cost, x0, u0, max_iterations=200, tol=1e-7, u_min=[-5.0], u_max=[5.0],
+               callback=lambda i, J, mu: seen.append(J))
+    assert res.converged, res.reason
+    assert np.all(np.diff(res.costs) <= 0), "accepted iterations must never raise the cost"
+    assert res.cost < 0.05 * res.costs[0]
+    assert abs(res.X[-1, 0] - np.pi) < 0.1 and abs(res.X[-1, 1]) < 0.5  # swung up
+    assert np.all(np.abs(res.U) <= 5.0 + 1e-12)  # bounds respected
+    np.testing.assert_allclose(res.X, rollout(dyn, x0, res.U))  # X is what U really does
+    assert seen[-1] == pytest.approx(res.cost)
+
+
+def test_feedback_gains_reject_a_perturbation_of_the_start_state():
+    T = 80
+    dyn = Pendulum()
+    x_ref = np.tile([np.pi, 0.0], (T + 1, 1))
+    cost = QuadraticCost(Q=np.diag([1.0, 0.1]), R=np.array([[0.01]]), Q_f=np.diag([100.0, 10.0]),
+                         x_ref=x_ref, u_ref=np.zeros((T, 1)))
+    res = ilqr(dyn, cost, np.array([np.pi - 0.3, 0.0]), np.zeros((T, 1)), max_iterations=100, tol=1e-8)
+    x_open = x_closed = np.array([np.pi - 0.4, 0.2])  # a start the gains were not computed for
+    for t in range(T):
+        x_open = dyn.step(x_open, res.U[t], t)
+        x_closed = dyn.step(x_closed, res.control(t, x_closed), t)
+    err = lambda x: abs(x[0] - np.pi) + abs(x[1])
+    assert err(x_closed) < 0.05 and err(x_closed) < 0.2 * err(x_open)
+
+
+def test_horizon_mismatch_is_refused():
+    A, B, Q, R = linear_system()
+    dyn = FunctionDynamics(lambda x, u, t: A @ x + B @ u, lambda x, u, t: (A, B))
+    cost = QuadraticCost(Q=Q, R=R, Q_f=Q, x_ref=np.zeros((11, 3)), u_ref=np.zeros((10, 2)))
+    with pytest.raises(ValueError, match="horizon"):
+        ilqr(dyn, cost, np.zeros(3), np.zeros((9, 2)))
