@@ -23,7 +23,7 @@ def main() -> None:
     ap.add_argument("--env", default="env1")
     ap.add_argument("--iterations", type=int, default=30)
     ap.add_argument("--linearization", default="step", choices=["step", "chain"])
-    ap.add_argument("--fd-eps", type=float, default=1e-3)
+    ap.add_argument("--fd-eps", type=float, default=5e-3)  # conf/controller/ilqr.yaml's fd_eps
     args = ap.parse_args()
 
     from leaper.cli.common import compose_typed

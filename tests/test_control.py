@@ -107,3 +107,30 @@ def test_make_controller_refuses_missing_inputs(scene1, plan1):
     other = Plan(plan1.states, plan1.controls, plan1.durations, {**plan1.meta, "env": "env2"})
     with pytest.raises(ArtifactError, match="env2"):
         make_controller(ControllerConfig(name="ilqr"), scene1, plan=other)
+
+
+def test_tracking_cost_weighs_the_final_target_against_the_goal_centre(scene1, plan1):
+    # The plan may end anywhere in the goal disc (and a quasistatic plan replayed in MuJoCo misses it):
+    # with terminal=goal the terminal term pulls the target to the goal centre, and nothing else moves.
+    from leaper.errors import ConfigError
+    from leaper.control.mujoco_dynamics import tracking_cost
+
+    model = build_model(scene1)
+    layout = ModelLayout(model)
+    dyn = MuJoCoDynamics(model, substeps=50, fd_eps=5e-3)
+    ref, u = plan_reference(plan1, scene1.control_dt, scene1.horizon)
+    ref[-1, TARGET, :2] = scene1.goal + np.array([0.03, -0.02])  # a plan ending 3.6 cm off centre
+    x_ref = np.stack([full_state(layout, model, s, scene1.cube_size) for s in ref])
+    goal = tracking_cost(dyn, scene1, ControllerConfig(name="ilqr", terminal="goal"), x_ref, u)
+    at_plan = tracking_cost(dyn, scene1, ControllerConfig(name="ilqr", terminal="plan"), x_ref, u)
+    final = layout.read_states(goal.x_ref[-1][: model.nq])
+    np.testing.assert_allclose(final[TARGET, :2], scene1.goal, atol=1e-12)
+    np.testing.assert_allclose(np.delete(final, TARGET, axis=0), np.delete(ref[-1], TARGET, axis=0), atol=1e-9)
+    np.testing.assert_array_equal(at_plan.x_ref, x_ref)
+    np.testing.assert_array_equal(goal.x_ref[:-1], x_ref[:-1])  # the running cost still tracks the plan
+    # Yaw errors weigh w_yaw x (position per cm) per 0.1 rad; a stopped target far from the goal costs mostly terminal.
+    cfg = ControllerConfig(name="ilqr")
+    assert goal.Q[0][3 * TARGET + 2, 3 * TARGET + 2] == pytest.approx(cfg.w_yaw * cfg.w_target / 0.1**2)
+    assert goal.Q_f[3 * TARGET, 3 * TARGET] == pytest.approx((cfg.w_target + cfg.w_terminal) / 0.01**2)
+    with pytest.raises(ConfigError, match="terminal"):
+        ControllerConfig(name="ilqr", terminal="end").validate()

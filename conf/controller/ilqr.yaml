@@ -4,11 +4,13 @@ name: ilqr                 # controller kind
 tracking_gain: 0.5         # (open_loop only)
 iterations: 30             # maximum iLQR iterations (backward + forward passes)
 tol: 0.0001                # converged when a full Newton step lowers the cost by less than tol (relative)
-fd_eps: 0.001              # finite-difference step (m, rad, m/s, control units): a mm-scale secant of the contact dynamics
+fd_eps: 0.005              # finite-difference step (m, rad, m/s, control units): a 5 mm secant smooths the contact dynamics (lighter-tailed prediction error than 1 mm)
 linearization: step        # step: central differences of the whole 0.1 s control | chain: mjd_transitionFD per 2 ms substep, chained
-w_hand: 1.0                # cost of 1 cm / 0.1 rad of hand error to the plan
-w_target: 10.0             # cost of 1 cm / 0.1 rad of target error to the plan
-w_cubes: 0.1               # cost of 1 cm / 0.1 rad of error of the two other cubes
+w_hand: 0.1                # cost of 1 cm of hand error to the plan (the quasistatic plan's hand path fails in MuJoCo: only a weak guide)
+w_target: 10.0             # cost of 1 cm of target error to the plan
+w_cubes: 0.0               # cost of 1 cm of error of the two other cubes (where they end up does not decide success)
+w_yaw: 0.1                 # weight of 0.1 rad of any body's yaw error relative to 1 cm of its position error
 w_velocity: 0.01           # cost of 0.1 m/s (rad/s) of any body's velocity
-w_control: 0.1             # cost of a control at its limit away from the plan's control
-w_terminal: 100.0          # extra cost of 1 cm of final target error (the plan ends at the goal)
+w_control: 1.0             # cost of a control at its limit away from the plan's control (keeps the gains moderate)
+w_terminal: 1000.0         # extra cost of 1 cm of final target error to `terminal`
+terminal: goal             # goal: final target position against the goal centre | plan: against the plan's last state

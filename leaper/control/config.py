@@ -17,14 +17,21 @@ class ControllerConfig:
     # iLQR (used when name == "ilqr")
     iterations: int = 30
     tol: float = 1e-4
-    fd_eps: float = 1e-3
+    # 5 mm secant of the whole 0.1 s step: on the iLQR trajectory its one-step prediction error has a 4x
+    # lighter tail than the 1 mm one (90th percentile 1.0-1.9 vs 2.8-6.4) and 4x smaller Jacobian entries.
+    fd_eps: float = 5e-3
     linearization: str = "step"  # step: central differences of the 0.1 s step | chain: substep mjd_transitionFD chained
-    w_hand: float = 1.0  # cost of 1 cm / 0.1 rad of hand error
-    w_target: float = 10.0  # cost of 1 cm / 0.1 rad of target error
-    w_cubes: float = 0.1  # cost of 1 cm / 0.1 rad of error of the other two cubes
+    # Weights (see tracking_cost). The quasistatic plan's hand path is only a means: replayed in MuJoCo
+    # it leaves the target 13.5 cm from the goal even in nominal physics, so tracking it tightly (or
+    # the cubes' planned poses) pins iLQR to a failing trajectory; the target's path and the goal matter.
+    w_hand: float = 0.1  # cost of 1 cm of hand error to the plan
+    w_target: float = 10.0  # cost of 1 cm of target error to the plan
+    w_cubes: float = 0.0  # cost of 1 cm of error of the other two cubes to the plan
+    w_yaw: float = 0.1  # weight of 0.1 rad of a body's yaw error relative to 1 cm of its position error
     w_velocity: float = 0.01  # cost of 0.1 m/s (rad/s) of any joint velocity
-    w_control: float = 0.1  # cost of a control at its limit, deviating from the plan's control
-    w_terminal: float = 100.0  # extra cost of 1 cm of final target error (the plan ends at the goal)
+    w_control: float = 1.0  # cost of a control at its limit, deviating from the plan's control
+    w_terminal: float = 1000.0  # extra cost of 1 cm of final target error to `terminal`
+    terminal: str = "goal"  # goal: the final target position is weighed against the goal centre | plan: the plan's last state
 
     def validate(self) -> "ControllerConfig":
         if self.name not in CONTROLLERS:
@@ -33,13 +40,15 @@ class ControllerConfig:
             raise ConfigError(f"controller.iterations={self.iterations}: must be >= 1")
         if not self.tol > 0:
             raise ConfigError(f"controller.tol={self.tol}: must be > 0")
+        if self.terminal not in ("goal", "plan"):
+            raise ConfigError(f"controller.terminal={self.terminal!r}: must be goal or plan")
         if self.linearization not in ("step", "chain"):
             raise ConfigError(f"controller.linearization={self.linearization!r}: must be step or chain")
         if not 0 < self.fd_eps < 1e-2:
             raise ConfigError(f"controller.fd_eps={self.fd_eps}: must be in (0, 1e-2)")
         if not 0 <= self.tracking_gain <= 1:
             raise ConfigError(f"controller.tracking_gain={self.tracking_gain}: must be in [0, 1] (1 = dead-beat)")
-        for key in ("w_hand", "w_target", "w_cubes", "w_velocity", "w_terminal"):
+        for key in ("w_hand", "w_target", "w_cubes", "w_yaw", "w_velocity", "w_terminal"):
             if getattr(self, key) < 0:
                 raise ConfigError(f"controller.{key}={getattr(self, key)}: must be >= 0")
         if not self.w_control > 0:

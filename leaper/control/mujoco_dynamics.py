@@ -52,6 +52,7 @@ class MuJoCoDynamics:
         self.nq, self.nv, self.nu = model.nq, model.nv, model.nu
         dofs = np.concatenate(pose_dofs(model))
         self.planar = np.concatenate([dofs, self.nv + dofs])  # indices into the 2 nv tangent vector
+        self.target_qpos = int(model.jnt_qposadr[model.joint(f"{BODIES[TARGET]}_free").id])  # x, y, z, quaternion
         self.n = len(self.planar)
         self._A = np.zeros((2 * self.nv, 2 * self.nv))
         self._B = np.zeros((2 * self.nv, self.nu))
@@ -183,15 +184,32 @@ def pose_dofs(model: mujoco.MjModel) -> list[np.ndarray]:
 def tracking_cost(dynamics: MuJoCoDynamics, scene: Scene, cfg: ControllerConfig, x_ref: np.ndarray, u_ref: np.ndarray) -> QuadraticCost:
     """The quadratic tracking cost around the plan (weights from `conf/controller/ilqr.yaml`).
 
-    Weights are per 1 cm of position error, 0.1 rad of yaw error, 0.1 m/s or rad/s of velocity and
-    a full-limit control; the target's final position carries `w_terminal` (the plan ends at the goal).
+    Weights are per 1 cm of position error (a body's yaw: `w_yaw` times that per 0.1 rad), 0.1 m/s or
+    rad/s of velocity and a full-limit control; the target's final position carries `w_terminal`
+    against the goal centre (`terminal: goal`) or the plan's last state (`terminal: plan`).
     The cost lives in the planar coordinates `dynamics.planar`: pose errors of the 4 bodies
     [x, y, yaw each], then their rates.
+
+    Why these defaults (measured on Env 1's PC-RRT plan, tuning seed 12345; see the README): the
+    plan is quasistatic and does not reach the goal when replayed in MuJoCo, so the task is carried
+    by the target's path and the terminal goal term, not by the hand's or the cubes' planned poses;
+    with the former weights (hand 1, cubes 0.1, yaw 1, control 0.1, terminal 100 at the plan's end)
+    iLQR stalled 8 cm from the goal in nominal physics, with these it ends 1-2.5 cm from it. Yaw
+    matters for success only through the contacts, and a full weight on the spinning plan's hand
+    yaw dominated the cost. A 10x larger control cost than before keeps the gains moderate.
     """
     weights = [cfg.w_hand, cfg.w_target, cfg.w_cubes, cfg.w_cubes]
-    pose = np.concatenate([[w / 0.01**2, w / 0.01**2, w / 0.1**2] for w in weights])
+    pose = np.concatenate([[w / 0.01**2, w / 0.01**2, cfg.w_yaw * w / 0.1**2] for w in weights])
     q = np.concatenate([pose, np.full(len(pose), cfg.w_velocity / 0.1**2)])
     q_f = q.copy()
     q_f[3 * TARGET : 3 * TARGET + 2] += cfg.w_terminal / 0.01**2
+    x_ref = np.array(x_ref, dtype=np.float64)
+    if cfg.terminal == "goal":
+        # Move the final reference's target onto the goal centre (a world-frame shift of the free joint):
+        # the plan may end anywhere inside the goal disc, and the centre leaves the most margin.
+        shift = np.zeros(dynamics.n)
+        target_xy = x_ref[-1][dynamics.target_qpos : dynamics.target_qpos + 2]
+        shift[3 * TARGET : 3 * TARGET + 2] = scene.goal - target_xy
+        x_ref[-1] = dynamics.perturb(x_ref[-1], shift)
     R = np.diag(cfg.w_control / scene.action_limits**2)
     return QuadraticCost(Q=np.diag(q), R=R, Q_f=np.diag(q_f), x_ref=x_ref, u_ref=u_ref)
