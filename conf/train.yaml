@@ -7,12 +7,18 @@ defaults:
   - _self_
 train:
   episodes: 5000           # training episodes in total
-  num_envs: 2              # environments stepped as a batch (episodes per collection round)
-  eval_every: 100          # evaluate the deterministic policy every this many training episodes
+  num_envs: 2              # environments stepped as a batch: each cycle plays one episode in each
+  updates_per_cycle: 40    # gradient steps (batch agent.batch_size) after each cycle; baselines' HER: 40 per 2 episodes
+  eval_every: 100          # evaluate the deterministic policy every this many training episodes (a metrics.csv row)
   eval_episodes: 20        # episodes per periodic evaluation (from S, randomised physics)
+  eval_num_envs: 20        # evaluation environments stepped as a batch
   final_eval_episodes: 100 # episodes of the final evaluation written to eval.json
-  checkpoint_every: 500    # write checkpoints/last.pt every this many episodes
-  resume: false            # continue the run in this run folder from checkpoints/last.pt
+  checkpoint_every: 500    # write checkpoints/last.pt every this many episodes (and on Ctrl-C)
+  record_rollouts: 3       # evaluation rollouts drawn top-down in train.rrd at every evaluation
+  torch_threads: 2         # torch intra-op threads (2 = both cores of a CI-like machine; 1 when runs share a machine)
+  resume: false            # continue the run in this run folder (hydra.run.dir=<it>) from checkpoints/last.pt
+  resume_from: null        # or continue from this checkpoint file / run folder (its final or last checkpoint)
+  export_onnx: true        # write policy.onnx (normalisers + actor) at the end
 seed: 0                    # seeds torch, numpy, the envs and the planner
 cache_dir: outputs/plan_cache  # plan cache (shared with leaper plan)
 serve: false               # also serve train.rrd live over gRPC so a Rerun viewer can attach

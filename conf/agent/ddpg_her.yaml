@@ -1,11 +1,12 @@
 # DDPG + HER with the hyperparameters of OpenAI baselines' HER, which the paper follows.
 hidden: 256                # units per hidden layer of actor and critic
 layers: 3                  # hidden layers
-lr_actor: 0.001            # Adam learning rate; the paper states 0.01, baselines' HER uses 0.001 (see README)
-lr_critic: 0.001
+lr_actor: 0.001            # Adam learning rate of the actor. The paper states 0.01; baselines' HER (whose defaults the
+                           # paper says it kept) uses 0.001, and so do we: the DEPENDENCIES.md calibration learned Env 1 with it
+lr_critic: 0.001           # Adam learning rate of the critic (same reasoning)
 batch_size: 256            # transitions per gradient update
 gamma: null                # discount; null = 1 - 1/T with T the horizon (baselines' HER)
-polyak: 0.95               # target networks: theta' <- polyak * theta' + (1 - polyak) * theta
+polyak: 0.95               # target networks: theta' <- polyak * theta' + (1 - polyak) * theta, once per cycle
 action_l2: 1.0             # weight of the actor's action-L2 penalty (on normalised actions)
 noise_std: 0.2             # Gaussian exploration noise on the normalised action
 random_eps: 0.3            # probability of a uniformly random action

@@ -69,14 +69,23 @@ class AgentConfig:
 class TrainConfig:
     episodes: int = 5000
     num_envs: int = 2
+    updates_per_cycle: int = 40
     eval_every: int = 100
     eval_episodes: int = 20
+    eval_num_envs: int = 20
     final_eval_episodes: int = 100
     checkpoint_every: int = 500
+    record_rollouts: int = 3
+    torch_threads: int = 2
     resume: bool = False
+    resume_from: str | None = None
+    export_onnx: bool = True
 
     def validate(self) -> "TrainConfig":
-        for key in ("episodes", "num_envs", "eval_every", "eval_episodes", "final_eval_episodes", "checkpoint_every"):
+        for key in ("episodes", "num_envs", "updates_per_cycle", "eval_every", "eval_episodes", "eval_num_envs",
+                    "final_eval_episodes", "checkpoint_every", "torch_threads"):
             if getattr(self, key) < 1:
                 raise ConfigError(f"train.{key}={getattr(self, key)}: must be a positive integer")
+        if self.record_rollouts < 0:
+            raise ConfigError(f"train.record_rollouts={self.record_rollouts}: must be >= 0")
         return self

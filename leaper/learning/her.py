@@ -1,0 +1,83 @@
+"""Hindsight Experience Replay on TorchRL's `HERReplayBuffer`, with the two fixes its use here needs.
+
+HER 'future' (Andrychowicz et al. 2017; baselines' HER, replay_k = 4): a fraction
+her_ratio = 1 - 1/(1 + k) = 0.8 of every sampled batch gets, as its desired goal, an achieved goal of
+the same episode at the same or a later step, and the reward recomputed for that goal by the env's
+own `compute_reward`. Pitfalls of HERReplayBuffer in TorchRL 0.14.1 (../shared/DEPENDENCIES.md):
+- its default `achieved_goal_key` reads the achieved goal *before* the transition, one step early;
+  the goal a transition achieves is `("next", "achieved_goal")`, which `make_her_buffer` passes;
+- it finds episodes in a 1-D storage from `("next", "done")` only, so a batch [B, T] from several
+  envs must be flattened env by env with the last step of each env's chunk marked done
+  (`episode_boundaries`), or relabelled goals of one env's chunk come from the next env's.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+import torch
+from tensordict import TensorDictBase
+from torchrl.data import HERReplayBuffer, LazyTensorStorage
+
+# What a transition keeps in the replay buffer (the collector adds bookkeeping we drop).
+STORED_KEYS = (
+    "observation",
+    "achieved_goal",
+    "desired_goal",
+    "action",
+    ("next", "observation"),
+    ("next", "achieved_goal"),
+    ("next", "desired_goal"),
+    ("next", "reward"),
+    ("next", "done"),
+    ("next", "terminated"),
+)
+
+
+def her_ratio(k: int) -> float:
+    """Fraction of relabelled transitions for k replay goals per real goal: 1 - 1/(1 + k)."""
+    return 1.0 - 1.0 / (1.0 + k)
+
+
+def goal_reward_fn(compute_reward: Callable[[np.ndarray, np.ndarray], np.ndarray]):
+    """A HERReplayBuffer reward_fn from a GoalEnv's `compute_reward(achieved_goal, desired_goal)`."""
+
+    def reward_fn(td: TensorDictBase) -> torch.Tensor:
+        achieved = td.get(("next", "achieved_goal")).numpy()
+        desired = td.get("desired_goal").numpy()
+        return torch.from_numpy(np.asarray(compute_reward(achieved, desired), dtype=np.float32)).reshape(-1, 1)
+
+    return reward_fn
+
+
+def make_her_buffer(compute_reward, capacity: int, batch_size: int, k: int = 4) -> HERReplayBuffer:
+    return HERReplayBuffer(
+        goal_reward_fn(compute_reward),
+        her_ratio=her_ratio(k),
+        strategy="future",
+        goal_key="desired_goal",
+        achieved_goal_key=("next", "achieved_goal"),  # the goal the transition reached (see module doc)
+        storage=LazyTensorStorage(capacity),
+        batch_size=batch_size,
+    )
+
+
+def episode_boundaries(rollout: TensorDictBase) -> TensorDictBase:
+    """Flatten a collector batch [B, T] into transitions [B*T] ready for the 1-D HER buffer.
+
+    Keeps STORED_KEYS, drops transitions with non-finite values (a diverged simulation), and marks
+    `("next", "done")` at the last kept step of each env's chunk and before every dropped step, so
+    that no episode HER sees spans two envs or a gap. `terminated` stays False: the critic still
+    bootstraps there (time limits are truncations).
+    """
+    td = rollout.select(*STORED_KEYS).clone()
+    B, T = td.shape
+    finite = torch.ones(B, T, dtype=torch.bool)
+    for key in ("observation", ("next", "observation"), ("next", "achieved_goal")):
+        finite &= torch.isfinite(td.get(key)).all(-1)
+    done = td.get(("next", "done")).reshape(B, T).clone()
+    done[:, -1] = True
+    done[:, :-1] |= ~finite[:, 1:]
+    td.set(("next", "done"), done.unsqueeze(-1))
+    return td[finite]

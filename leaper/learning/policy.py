@@ -1,0 +1,112 @@
+"""The trained policy as a controller: observation + desired goal -> physical action, deterministic.
+
+`load_policy(path)` accepts a run folder (it takes `checkpoints/final.pt`, else `checkpoints/last.pt`)
+or a checkpoint file, and returns a `Policy` whose normalisers are inside, so evaluation and export
+need nothing else. `export_onnx` writes the same function (normalisers, actor, action scaling) as
+an ONNX graph for use outside Python training code.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch import nn
+
+from leaper.errors import ArtifactError
+from leaper.learning.ddpg import GoalActor
+from leaper.learning.normaliser import RunningNormaliser
+
+
+class PolicyNet(nn.Module):
+    """normalise(obs), normalise(goal) -> actor -> * action_high: one traceable module."""
+
+    def __init__(self, actor: GoalActor, o_norm: RunningNormaliser, g_norm: RunningNormaliser, action_high):
+        super().__init__()
+        self.actor, self.o_norm, self.g_norm = actor, o_norm, g_norm
+        self.register_buffer("action_high", torch.as_tensor(np.asarray(action_high, dtype=np.float32)))
+
+    def forward(self, observation: torch.Tensor, desired_goal: torch.Tensor) -> torch.Tensor:
+        return self.actor(self.o_norm(observation), self.g_norm(desired_goal)) * self.action_high
+
+
+class Policy:
+    """Deterministic goal-conditioned policy. `act(obs [B, obs_dim], goal [B, goal_dim]) -> [B, action_dim]`."""
+
+    def __init__(self, net: PolicyNet, meta: dict | None = None):
+        self.net = net.eval()
+        self.meta = dict(meta or {})
+
+    @property
+    def obs_dim(self) -> int:
+        return self.net.o_norm.mean.shape[0]
+
+    @property
+    def goal_dim(self) -> int:
+        return self.net.g_norm.mean.shape[0]
+
+    def act(self, observation: np.ndarray, desired_goal: np.ndarray) -> np.ndarray:
+        obs = torch.as_tensor(np.asarray(observation, dtype=np.float32)).reshape(-1, self.obs_dim)
+        goal = torch.as_tensor(np.asarray(desired_goal, dtype=np.float32)).reshape(-1, self.goal_dim)
+        with torch.inference_mode():
+            return self.net(obs, goal).numpy()
+
+    __call__ = act
+
+
+def checkpoint_file(path: str | Path) -> Path:
+    """The checkpoint a path names: a file, or a run folder's final (else last) checkpoint."""
+    path = Path(path)
+    if path.is_dir():
+        for candidate in (path / "checkpoints" / "final.pt", path / "checkpoints" / "last.pt", path / "final.pt", path / "last.pt"):
+            if candidate.is_file():
+                return candidate
+        raise ArtifactError(f"no checkpoint in {path}: expected checkpoints/final.pt or checkpoints/last.pt (a `leaper train` run folder)")
+    if not path.is_file():
+        raise ArtifactError(f"no checkpoint at {path}; give a `leaper train` run folder or a .pt checkpoint")
+    return path
+
+
+def load_policy(path: str | Path) -> Policy:
+    """The deterministic policy of a checkpoint (or of a run folder's final/last checkpoint)."""
+    from leaper.learning.checkpoint import read_checkpoint
+
+    ckpt = read_checkpoint(checkpoint_file(path))
+    return policy_from_checkpoint(ckpt)
+
+
+def policy_from_checkpoint(ckpt: dict) -> Policy:
+    meta = ckpt["meta"]
+    try:
+        obs_dim, goal_dim, action_dim = meta["dims"]
+        actor = GoalActor(obs_dim, goal_dim, action_dim, meta["hidden"], meta["layers"])
+        o_norm, g_norm = RunningNormaliser(obs_dim), RunningNormaliser(goal_dim)
+        prefix = "actor_network_params.module."
+        actor_sd = {k[len(prefix):]: v for k, v in ckpt["agent"]["loss"].items() if k.startswith(prefix)}
+        actor.load_state_dict(actor_sd)
+        o_norm.load_state_dict(ckpt["agent"]["o_norm"])
+        g_norm.load_state_dict(ckpt["agent"]["g_norm"])
+    except (KeyError, RuntimeError, ValueError, TypeError) as exc:
+        raise ArtifactError(f"checkpoint does not hold a policy of this version: {str(exc).splitlines()[0]}") from None
+    o_norm.clip = g_norm.clip = float(meta["norm_clip"])
+    return Policy(PolicyNet(actor, o_norm, g_norm, meta["action_high"]), meta)
+
+
+def export_onnx(policy: Policy, path: str | Path) -> Path:
+    """Write the policy (normalisers and action scaling included) as ONNX; inputs observation, desired_goal."""
+    path = Path(path)
+    obs = torch.zeros(1, policy.obs_dim)
+    goal = torch.zeros(1, policy.goal_dim)
+    tmp = path.with_name(f".{path.name}.tmp")
+    torch.onnx.export(
+        policy.net,
+        (obs, goal),
+        str(tmp),
+        input_names=["observation", "desired_goal"],
+        output_names=["action"],
+        dynamic_axes={"observation": {0: "batch"}, "desired_goal": {0: "batch"}, "action": {0: "batch"}},
+        dynamo=False,
+    )
+    tmp.replace(path)
+    return path

@@ -1,0 +1,195 @@
+"""`leaper train`: LeaPER (Algorithm 1) on a rearrangement scene, with every artifact of a run folder.
+
+run folder: `metrics.csv` (one row per evaluation), `train.rrd` (learning curve, rollouts),
+`checkpoints/last.pt` (periodic, for resume) and `checkpoints/final.pt`, `eval.json` (final
+evaluation, >= 100 episodes from S with randomised physics, Wilson 90 % interval), `policy.onnx`
+(the policy with its normalisers), `plan.npz` (the plan whose states were used for resets).
+"""
+
+from __future__ import annotations
+
+import csv
+import signal
+import sys
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from leaper.errors import ArtifactError, LeaperError
+from leaper.planning.plan import Plan
+from leaper.scene import Scene
+from leaper.stats import wilson_interval
+
+CHECKPOINTS = "checkpoints"
+
+
+def resolve_plan(cfg, scene: Scene) -> Plan:
+    """The plan of `reset.plan`, else the planner's (cached) plan for this scene, planner config and seed."""
+    if cfg.reset.plan:
+        plan = Plan.load(cfg.reset.plan)
+        plan.check_env(scene.name)
+        return plan
+    try:
+        from leaper.planning import get_plan
+    except ImportError:
+        raise LeaperError("no planner available to make a plan: pass reset.plan=<plan.npz> (e.g. from `leaper plan`)") from None
+    return get_plan(scene, cfg.planner, cfg.seed, cfg.cache_dir)
+
+
+def plan_reset_states(plan: Plan, scene: Scene) -> np.ndarray:
+    """The plan's C-states that are valid MuJoCo reset states (contact allowed, no deep overlap)."""
+    ok = [s for s in plan.states if scene.state_problem(s) is None]
+    if not ok:
+        raise ArtifactError(f"none of the plan's {len(plan.states)} states is a valid state of scene {scene.name}")
+    return np.asarray(ok)
+
+
+class MetricsCSV:
+    """metrics.csv, one row per evaluation; rewritten from the checkpoint's history on resume."""
+
+    def __init__(self, path: Path, history: list[dict]):
+        self.path, self.fields = path, None
+        tmp = path.with_name(f".{path.name}.tmp")
+        with open(tmp, "w", newline="") as f:
+            if history:
+                self.fields = list(history[0])
+                w = csv.DictWriter(f, self.fields)
+                w.writeheader()
+                w.writerows(history)
+        tmp.replace(path)
+
+    def on_metrics(self, row: dict) -> None:
+        new = self.fields is None
+        self.fields = self.fields or list(row)
+        with open(self.path, "a", newline="") as f:
+            w = csv.DictWriter(f, self.fields, extrasaction="ignore")
+            if new:
+                w.writeheader()
+            w.writerow(row)
+
+
+class ProgressBar:
+    def __init__(self, total: int, initial: int):
+        from tqdm import tqdm
+
+        self.bar = tqdm(total=total, initial=initial, unit="ep", file=sys.stderr, dynamic_ncols=True, desc="train")
+        self.success = float("nan")
+        self.last = (initial, None)
+
+    def on_metrics(self, row: dict) -> None:
+        self.success = row["success_rate"]
+
+    def on_cycle(self, trainer) -> None:
+        c = trainer.counters
+        self.bar.update(c["episodes"] - self.bar.n)
+        rate = c["env_steps"] / max(c["wall_s"], 1e-9)
+        self.bar.set_postfix(success=f"{self.success:.2f}", steps_s=f"{rate:.0f}", updates=c["updates"], refresh=False)
+
+    def close(self) -> None:
+        self.bar.close()
+
+
+def train(cfg, run_dir: Path) -> dict:
+    """Run (or resume) one training job described by a `TrainCommand`; returns eval.json's content."""
+    from leaper.envs.rearrangement import RearrangementEnv
+    from leaper.learning.policy import export_onnx
+    from leaper.learning.reset import ResetDistribution
+    from leaper.learning.trainer import Trainer
+
+    torch.set_num_threads(cfg.train.torch_threads)
+    run_dir = Path(run_dir)
+    scene = Scene.from_config(cfg.env)
+    resume_path = _resume_path(cfg, run_dir)
+    plan = None
+    if cfg.reset.alpha > 0:
+        # A resumed run keeps the plan it started with, even if the planner (or its cache) changed since.
+        resumed_plan = run_dir / "plan.npz" if resume_path is not None and not cfg.reset.plan else None
+        plan = Plan.load(resumed_plan) if resumed_plan is not None and resumed_plan.is_file() else resolve_plan(cfg, scene)
+        plan.save(run_dir)
+    env_seed, eval_seed = (int(s.generate_state(1)[0]) for s in np.random.SeedSequence(cfg.seed).spawn(2))
+    env = RearrangementEnv(scene, num_envs=cfg.train.num_envs, seed=env_seed)
+    eval_env = RearrangementEnv(scene, num_envs=min(cfg.train.eval_num_envs, cfg.train.eval_episodes), seed=eval_seed)
+    resets = ResetDistribution.from_config(cfg.reset, start=env.sample_start,
+                                           plan=plan_reset_states(plan, scene) if plan is not None else None)
+    meta = {"env": scene.name, "alpha": cfg.reset.alpha, "config": asdict(cfg)}
+    trainer = Trainer(env, eval_env, resets, cfg.agent, cfg.train, seed=cfg.seed, meta=meta)
+    trainer.checkpoint_path = run_dir / CHECKPOINTS / "last.pt"
+    if resume_path is not None:
+        trainer.load(resume_path)
+        print(f"leaper train: resumed from {resume_path} at {trainer.counters['episodes']} episodes", file=sys.stderr)
+    callbacks = [MetricsCSV(run_dir / "metrics.csv", trainer.history)]
+    recording = _recording(cfg, run_dir, scene, trainer.history)
+    callbacks += [recording] if recording is not None else []
+    bar = ProgressBar(cfg.train.episodes, trainer.counters["episodes"]) if cfg.progress else None
+    callbacks += [bar] if bar is not None else []
+    trainer.callbacks = callbacks
+    stop = {"flag": False}
+    previous = signal.signal(signal.SIGINT, lambda *_: stop.update(flag=True))  # finish the cycle, save, exit
+    try:
+        trainer.train(cfg.train.episodes, should_stop=lambda: stop["flag"])
+    finally:
+        signal.signal(signal.SIGINT, previous)
+        if bar is not None:
+            bar.close()
+    if stop["flag"]:
+        trainer.save(trainer.checkpoint_path)
+        if recording is not None:
+            recording.close()
+        print(f"leaper train: interrupted at {trainer.counters['episodes']} episodes; saved {trainer.checkpoint_path}; "
+              f"continue with train.resume=true hydra.run.dir={run_dir}", file=sys.stderr)
+        raise KeyboardInterrupt
+    # Checkpoints before the final evaluation, whose draws would otherwise shift a resumed run's RNG.
+    final = trainer.save(run_dir / CHECKPOINTS / "final.pt")
+    trainer.save(trainer.checkpoint_path)
+    result = trainer.evaluate(cfg.train.final_eval_episodes)
+    low, high = wilson_interval(result.successes, result.episodes, 0.90)
+    summary = {"controller": "policy", "env": scene.name, "episodes": result.episodes, "success_rate": result.success_rate,
+               "ci90_low": low, "ci90_high": high, "faults": result.faults,
+               "final_goal_distance_m_mean": float(np.mean(result.final_goal_distance)),
+               "train_episodes": trainer.counters["episodes"], "env_steps": trainer.counters["env_steps"],
+               "updates": trainer.counters["updates"], "wall_s": trainer.counters["wall_s"], "seed": cfg.seed,
+               "alpha": cfg.reset.alpha, "plan": cfg.reset.plan, "checkpoint": str(final),
+               "randomised_physics": env.randomise}
+    if cfg.train.export_onnx:
+        summary["onnx"] = str(export_onnx(trainer.policy(), run_dir / "policy.onnx"))
+    from leaper.cli.common import write_json_atomic
+
+    write_json_atomic(run_dir / "eval.json", summary)
+    if recording is not None:
+        recording.close()
+    env.close()
+    eval_env.close()
+    ci = f"[{low:.2f}, {high:.2f}]"
+    print(f"leaper train: {scene.name} alpha={cfg.reset.alpha:g} seed={cfg.seed}: final success {result.success_rate:.2f} "
+          f"(90% CI {ci}, {result.episodes} episodes) after {trainer.counters['episodes']} training episodes, "
+          f"{trainer.counters['wall_s']:.0f} s")
+    for name in ("metrics.csv", "train.rrd", "eval.json", f"{CHECKPOINTS}/final.pt", "policy.onnx", "plan.npz"):
+        if (run_dir / name).exists():
+            print(f"  {run_dir / name}")
+    return summary
+
+
+def _resume_path(cfg, run_dir: Path) -> Path | None:
+    from leaper.learning.policy import checkpoint_file
+
+    if cfg.train.resume_from:
+        return checkpoint_file(cfg.train.resume_from)
+    if not cfg.train.resume:
+        return None
+    last = run_dir / CHECKPOINTS / "last.pt"
+    if not last.is_file():
+        raise ArtifactError(f"train.resume=true but {last} does not exist; pass hydra.run.dir=<the run folder to continue>")
+    return last
+
+
+def _recording(cfg, run_dir: Path, scene: Scene, history: list[dict]):
+    try:
+        from leaper.viz.train_viz import TrainRecording
+    except ImportError as exc:
+        print(f"leaper train: no train.rrd ({exc})", file=sys.stderr)
+        return None
+    rec = TrainRecording(run_dir / "train.rrd", scene, recording_id=f"train-{run_dir.resolve()}", serve=cfg.serve)
+    rec.replay(history)
+    return rec

@@ -1,0 +1,173 @@
+"""Checkpoints: a resumed run equals an uninterrupted one (in process, and across a SIGKILL through
+the CLI), loading never runs pickled code, and a corrupt or mismatched checkpoint fails clearly."""
+
+from __future__ import annotations
+
+import csv
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from leaper.errors import ArtifactError
+from leaper.learning.checkpoint import read_checkpoint, write_checkpoint
+from tests.test_learning import reach_trainer
+
+
+def params(trainer):
+    return {k: v.clone() for k, v in trainer.agent.loss.state_dict().items()}
+
+
+def test_resume_in_process_equals_uninterrupted(tmp_path):
+    torch.set_num_threads(1)
+    full = reach_trainer(seed=3, episodes=32, eval_every=8)
+    full_history = full.train()
+
+    first = reach_trainer(seed=3, episodes=32, eval_every=8)
+    first.train(16)
+    first.save(tmp_path / "last.pt")
+    del first
+    second = reach_trainer(seed=3, episodes=32, eval_every=8)
+    second.load(tmp_path / "last.pt")
+    history = second.train()
+
+    strip = lambda rows: [{k: repr(v) for k, v in r.items() if k != "wall_s"} for r in rows]  # noqa: E731 (nan == nan)
+    assert strip(history) == strip(full_history)
+    assert second.counters["updates"] == full.counters["updates"] and len(second.buffer) == len(full.buffer)
+    a, b = params(second), params(full)
+    assert a.keys() == b.keys() and all(torch.equal(a[k], b[k]) for k in a)
+
+
+def test_checkpoint_is_loaded_weights_only(tmp_path):
+    class Evil:
+        def __reduce__(self):
+            return (os.system, ("echo pwned",))
+
+    path = tmp_path / "evil.pt"
+    torch.save({"format": "leaper-ddpg-her/1", "x": Evil()}, path)
+    with pytest.raises(ArtifactError, match="corrupt or unreadable checkpoint"):
+        read_checkpoint(path)
+
+
+def test_corrupt_and_mismatched_checkpoints_fail_with_one_line(tmp_path):
+    trainer = reach_trainer(episodes=4)
+    good = trainer.save(tmp_path / "last.pt")
+    bad = tmp_path / "bad.pt"
+    bad.write_bytes(good.read_bytes()[: 5000])
+    with pytest.raises(ArtifactError, match="corrupt or unreadable") as e:
+        trainer.load(bad)
+    assert "\n" not in str(e.value)
+    write_checkpoint(tmp_path / "other.pt", {"meta": {"dims": [16, 2, 3]}})
+    with pytest.raises(ArtifactError, match="does not match this run: dims"):
+        trainer.load(tmp_path / "other.pt")
+    (tmp_path / "notes.pt").write_text("hello")
+    with pytest.raises(ArtifactError):
+        trainer.load(tmp_path / "notes.pt")
+
+
+# --- the real thing: `leaper train`, SIGKILL, `train.resume=true` ------------------------------------
+
+TINY = ["train.episodes=12", "train.eval_every=4", "train.eval_episodes=4", "train.eval_num_envs=4",
+        "train.final_eval_episodes=4", "train.updates_per_cycle=4", "train.checkpoint_every=4", "train.torch_threads=1",
+        "train.record_rollouts=1", "agent.hidden=32", "agent.batch_size=32", "progress=false"]
+
+
+def leaper_train(run_dir: Path, plan: Path, *extra: str, wait=True):
+    cmd = [sys.executable, "-m", "leaper.cli.main", "train", f"reset.plan={plan}", f"hydra.run.dir={run_dir}", *TINY, *extra]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    if wait:
+        out, err = proc.communicate(timeout=240)
+        return proc.returncode, out, err
+    return proc
+
+
+def check_run_folder(run_dir: Path, out: str) -> None:
+    """The artifacts of a finished `leaper train` (DESIGN.md contracts)."""
+    import json
+
+    from leaper.learning.policy import load_policy
+
+    for name in ("metrics.csv", "train.rrd", "eval.json", "checkpoints/final.pt", "policy.onnx", "plan.npz"):
+        assert str(run_dir / name) in out  # it prints where everything is
+    ev = json.loads((run_dir / "eval.json").read_text())
+    assert {"controller", "env", "episodes", "success_rate", "ci90_low", "ci90_high"} <= ev.keys()
+    assert ev["controller"] == "policy" and ev["env"] == "env1" and ev["episodes"] == 4
+    assert ev["ci90_low"] <= ev["success_rate"] <= ev["ci90_high"]
+    r = rows(run_dir)
+    assert [int(x["episodes"]) for x in r] == [0, 4, 8, 12]
+    assert {"episodes", "env_steps", "updates", "success_rate"} <= r[0].keys()
+    assert [int(x["updates"]) for x in r] == [0, 8, 16, 24] and int(r[-1]["env_steps"]) == 12 * 50
+    assert json.loads((run_dir / "run.json").read_text())["status"] == "completed"
+    policy = load_policy(run_dir)  # a run folder resolves to its final checkpoint
+    assert policy.act(np.zeros((5, 16), np.float32), np.zeros((5, 2), np.float32)).shape == (5, 3)
+    from rerun.chunk import RrdReader
+
+    entities = {c.entity_path for c in RrdReader(str(run_dir / "train.rrd")).stream().to_chunks()}
+    assert "/metrics/eval/success_rate" in entities and "/metrics/train/loss_value" in entities
+    assert any(e.startswith("/rollouts/0/world/bodies") for e in entities)
+
+
+def rows(run_dir: Path):
+    with open(run_dir / "metrics.csv") as f:
+        return [{k: v for k, v in r.items() if k != "wall_s"} for r in csv.DictReader(f)]
+
+
+@pytest.fixture(scope="module")
+def plan_file(tmp_path_factory, scene1):
+    from leaper.learning.scripted import scripted_push_plan
+
+    folder = tmp_path_factory.mktemp("plan")
+    npz, _ = scripted_push_plan(scene1).save(folder)
+    return npz
+
+
+def test_sigkilled_run_resumes_to_the_uninterrupted_result(tmp_path, plan_file):
+    full_dir, killed_dir = tmp_path / "full", tmp_path / "killed"
+    code, out, err = leaper_train(full_dir, plan_file)
+    assert code == 0, err
+    check_run_folder(full_dir, out)
+
+    proc = leaper_train(killed_dir, plan_file, wait=False)
+    last = killed_dir / "checkpoints" / "last.pt"
+    deadline = time.time() + 200
+    while not last.exists() and proc.poll() is None and time.time() < deadline:
+        time.sleep(0.02)
+    proc.send_signal(signal.SIGKILL)
+    proc.communicate()
+    assert not (killed_dir / "eval.json").exists(), "the run finished before it could be killed"
+
+    code, out, err = leaper_train(killed_dir, plan_file, "train.resume=true")
+    assert code == 0, err
+    assert "resumed from" in err
+    assert rows(killed_dir) == rows(full_dir)  # no lost, no duplicated rows, same values
+    a = read_checkpoint(killed_dir / "checkpoints" / "final.pt")
+    b = read_checkpoint(full_dir / "checkpoints" / "final.pt")
+    assert all(torch.equal(a["agent"]["loss"][k], b["agent"]["loss"][k]) for k in b["agent"]["loss"])
+    assert a["counters"]["episodes"] == b["counters"]["episodes"] == 12
+
+
+def tiny_command(run_dir: Path, plan: Path, *extra: str):
+    from leaper.cli.common import compose_typed
+    from leaper.config import TrainCommand
+
+    return compose_typed("train", TrainCommand, [f"reset.plan={plan}", *TINY, *extra])
+
+
+def test_resume_without_a_checkpoint_and_corrupt_checkpoint_fail_cleanly(tmp_path, plan_file):
+    from leaper.learning.train import train
+
+    with pytest.raises(ArtifactError, match="train.resume=true but") as e:
+        train(tiny_command(tmp_path, plan_file, "train.resume=true"), tmp_path)
+    assert "\n" not in str(e.value)
+    bad = tmp_path / "bad.pt"
+    bad.write_bytes(b"not a checkpoint")
+    with pytest.raises(ArtifactError, match="corrupt or unreadable checkpoint") as e:
+        train(tiny_command(tmp_path, plan_file, f"train.resume_from={bad}"), tmp_path)
+    assert "\n" not in str(e.value)
+    assert not (tmp_path / "metrics.csv").exists() and not (tmp_path / "eval.json").exists()
