@@ -1,12 +1,31 @@
-"""`leaper plan`."""
+"""`leaper plan`: PC-RRT from the scene's x_I to its goal.
+
+    leaper plan env=env2 planner.contact=weld seed=3
+    leaper plan env=env3 planner.algorithm=kpiece planner.time_limit=120
+"""
 
 from leaper.cli.common import hydra_command
 from leaper.config import PlanCommand
-from leaper.errors import LeaperError
+from leaper.planning import run_plan
+from leaper.planning.run import print_progress
+from leaper.scene import Scene
 
 
 def work(cfg: PlanCommand, run_dir):
-    raise LeaperError("leaper plan is not built yet (issue #3)")
+    scene = Scene.from_config(cfg.env)
+    plan, stats = run_plan(
+        scene,
+        cfg.planner,
+        cfg.seed,
+        run_dir,
+        progress=print_progress if cfg.progress else None,
+        tree_max=cfg.rerun_tree_max,
+        cache_dir=cfg.cache_dir,
+    )
+    print(
+        f"plan: solved {scene.name} ({cfg.planner.contact}, {cfg.planner.algorithm}) in {stats.planning_time_s:.2f} s, "
+        f"{len(plan)} steps, goal distance {plan.meta['goal_distance_m']:.3f} m -> {run_dir}/plan.npz"
+    )
 
 
 main = hydra_command("plan", PlanCommand, work)

@@ -1,4 +1,4 @@
-"""Typed schema of `conf/planner/*.yaml` (PC-RRT settings)."""
+"""Typed schema of `conf/planner/*.yaml` (PC-RRT settings); every key is commented in the YAML."""
 
 from __future__ import annotations
 
@@ -16,10 +16,15 @@ class PlannerConfig:
     algorithm: str = "rrt"
     time_limit: float = 60.0
     goal_bias: float = 0.05
+    goal_fraction: float = 1.0
     min_control_steps: int = 1
     max_control_steps: int = 10
     substeps: int = 10
-    target_weight: float = 4.0
+    target_weight: float = 10.0
+    cell_target: float = 0.04
+    cell_hand: float = 0.08
+    syclop_grid: int = 10
+    progress_period: float = 1.0
 
     def validate(self) -> "PlannerConfig":
         if self.contact not in CONTACT_MODELS:
@@ -30,8 +35,18 @@ class PlannerConfig:
             raise ConfigError(f"planner.time_limit={self.time_limit}: must be > 0 seconds")
         if not 0 <= self.goal_bias <= 1:
             raise ConfigError(f"planner.goal_bias={self.goal_bias}: must be in [0, 1]")
+        if not 0 < self.goal_fraction <= 1:
+            raise ConfigError(f"planner.goal_fraction={self.goal_fraction}: must be in (0, 1] (a fraction of env.goal.radius)")
         if not 1 <= self.min_control_steps <= self.max_control_steps:
             raise ConfigError("planner.min_control_steps must be >= 1 and <= planner.max_control_steps")
         if self.substeps < 1:
             raise ConfigError(f"planner.substeps={self.substeps}: must be >= 1")
+        if not self.target_weight > 0:
+            raise ConfigError(f"planner.target_weight={self.target_weight}: must be > 0")
+        if not (self.cell_target > 0 and self.cell_hand > 0):
+            raise ConfigError("planner.cell_target and planner.cell_hand must be > 0 metres")
+        if self.syclop_grid < 1:
+            raise ConfigError(f"planner.syclop_grid={self.syclop_grid}: must be >= 1 cells per side")
+        if not self.progress_period > 0:
+            raise ConfigError(f"planner.progress_period={self.progress_period}: must be > 0 seconds")
         return self

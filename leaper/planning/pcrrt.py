@@ -1,0 +1,172 @@
+"""PC-RRT for a Scene: search in a child process, then expand and check the plan by replay.
+
+`plan_scene(scene, planner_cfg, seed)` returns a `Plan` with one control per control step of
+env.control_dt (a control OMPL held for k steps becomes k equal controls), with the states after
+every step: the learner resets to any of them. Before it is returned, the plan is replayed in the
+pymunk model from x_I; its knot states must agree with OMPL's (<= 1 mm; they agree bit for bit,
+as the model is a pure function of state and control), every state must be valid for the Scene
+and the last one in the goal disc. At the end, every body is at rest: the C-state has no
+velocities, and the quasi-static model zeroes them at the end of each control step.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import pickle
+import subprocess
+import sys
+import time
+from dataclasses import asdict, dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from leaper.errors import PlanningFailed
+from leaper.planning.config import PlannerConfig
+from leaper.planning.physics import PushingModel
+from leaper.planning.plan import Plan
+from leaper.planning.rollout import rollout
+from leaper.scene import Scene
+
+REPLAY_TOL = 1e-3  # metres: the issue's bound on replay deviation
+Progress = Callable[[dict], None]
+
+
+@dataclass
+class PlannerStats:
+    solved: bool
+    planning_time_s: float  # OMPL's solve() time, in the child process
+    wall_s: float  # including the child process's start (~0.4 s)
+    cpu_s: float  # CPU time of the search (robust to other load on the machine)
+    propagations: int
+    simulated: int  # propagations that needed the pymunk engine
+    tree_size: int
+    best_goal_distance_m: float
+    algorithm: str
+    contact: str
+    seed: int
+    tree_edges: np.ndarray = field(default_factory=lambda: np.zeros((0, 2, 12)), repr=False)
+
+
+def plan_scene(
+    scene: Scene, planner_cfg: PlannerConfig, seed: int, progress: Progress | None = None, tree_max: int = 0
+) -> tuple[Plan, PlannerStats]:
+    """Plan from the scene's x_I to its goal; raise `PlanningFailed` if the time limit passes first.
+
+    `progress(dict)` is called about every `planner.progress_period` seconds with elapsed_s,
+    tree_size, best_goal_distance_m, propagations. `tree_max` > 0 also returns up to that many
+    search-tree edges in the stats (for plan.rrd).
+    """
+    cfg = planner_cfg.validate()
+    t0 = time.perf_counter()
+    result = _search_in_child(scene, cfg, seed, progress, tree_max)
+    stats = PlannerStats(
+        solved=result.solved,
+        planning_time_s=result.planning_time_s,
+        wall_s=time.perf_counter() - t0,
+        cpu_s=result.cpu_s,
+        propagations=result.propagations,
+        simulated=result.simulated,
+        tree_size=result.tree_size,
+        best_goal_distance_m=result.best_goal_distance_m,
+        algorithm=cfg.algorithm,
+        contact=cfg.contact,
+        seed=int(seed),
+        tree_edges=result.tree_edges,
+    )
+    if not result.solved:
+        raise PlanningFailed(
+            f"no plan for {scene.name} ({cfg.contact}, {cfg.algorithm}, seed {seed}) within planner.time_limit="
+            f"{cfg.time_limit:g} s: best goal distance {result.best_goal_distance_m:.3f} m "
+            f"(needs <= {cfg.goal_fraction * scene.goal_radius:.3f}); raise planner.time_limit or try planner.algorithm=kpiece"
+        )
+    plan = expand(scene, cfg, result)
+    plan.meta.update(
+        env=scene.name,
+        contact=cfg.contact,
+        seed=int(seed),
+        solved=True,
+        planning_time_s=result.planning_time_s,
+        wall_s=stats.wall_s,
+        cpu_s=result.cpu_s,
+        goal_distance_m=float(scene.goal_distance(plan.states[-1])),
+        propagations=result.propagations,
+        tree_size=result.tree_size,
+        algorithm=cfg.algorithm,
+        substeps=cfg.substeps,
+        control_dt=scene.control_dt,
+        steps=len(plan),
+        planner=asdict(cfg),
+        content_hash=content_hash(plan),
+    )
+    return plan, stats
+
+
+def expand(scene: Scene, cfg: PlannerConfig, result) -> Plan:
+    """OMPL's knots and k-step controls -> one control per step, checked by replay from x_I."""
+    model = PushingModel(scene, cfg.contact, cfg.substeps)
+    dt = scene.control_dt
+    states, invalid = rollout(model, scene.x_I, result.controls, result.steps, dt)
+    ends = np.concatenate([[0], np.cumsum(result.steps)])
+    deviation = float(np.max(np.abs(states[ends] - result.knots))) if len(result.knots) else np.inf
+    states = states.reshape(-1, 4, 3)
+    problems = [f"the replay leaves OMPL's knots by {deviation * 1000:.3f} mm"] if not deviation <= REPLAY_TOL else []
+    if invalid:
+        problems.append(f"the replay meets an invalid state at step {invalid[0]}")
+    bad = next((t for t, s in enumerate(states) if scene.state_problem(s) is not None), None)
+    if bad is not None:
+        problems.append(f"state {bad} is invalid for the scene: {scene.state_problem(states[bad])}")
+    if not scene.in_goal(states[-1]):
+        problems.append(f"the replay ends {scene.goal_distance(states[-1]):.3f} m from the goal")
+    if problems:  # a planner bug, not a user error: keep the traceback
+        raise RuntimeError("PC-RRT produced a plan that does not check out: " + "; ".join(problems))
+    controls = np.repeat(result.controls, result.steps, axis=0)
+    return Plan(states=states, controls=controls, durations=np.full(len(controls), dt), meta={"replay_deviation_m": deviation})
+
+
+def content_hash(plan: Plan) -> str:
+    h = hashlib.sha256()
+    for a in (plan.states, plan.controls, plan.durations):
+        h.update(np.ascontiguousarray(a, dtype=np.float64).tobytes())
+    return h.hexdigest()[:16]
+
+
+# --- the search's own process (leaper/planning/worker.py says why) ---------------------------
+def _search_in_child(scene: Scene, cfg: PlannerConfig, seed: int, progress: Progress | None, tree_max: int):
+    cmd = [sys.executable, *(["-S"] if sys.flags.no_site else []), "-m", "leaper.planning.worker"]
+    proc = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.PIPE)
+    try:
+        pickle.dump((scene.config, cfg, int(seed), progress is not None, int(tree_max)), proc.stdin)
+        proc.stdin.close()
+        while True:
+            try:
+                kind, payload = pickle.load(proc.stdout)
+            except EOFError:
+                proc.wait()
+                raise RuntimeError(f"the planner process died (exit code {proc.returncode}) without a result") from None
+            if kind == "progress" and progress is not None:
+                progress(payload)
+            elif kind == "result":
+                return payload
+            elif kind == "error":
+                raise RuntimeError(f"the planner process failed:\n{payload}")
+    finally:
+        if proc.poll() is None:
+            try:
+                proc.wait(timeout=5)
+            except subprocess.TimeoutExpired:
+                proc.kill()
+                proc.wait()
+        proc.stdout.close()
+
+
+def config_digest(scene: Scene, cfg: PlannerConfig, seed: int, code_version: str) -> str:
+    """Content hash of what determines a plan: scene, planner settings, seed, planner code.
+
+    The time limit and the progress period are left out: a search stops at its first solution,
+    so they decide only whether one is found, not which.
+    """
+    planner = {k: v for k, v in asdict(cfg).items() if k not in ("time_limit", "progress_period")}
+    blob = json.dumps({"scene": asdict(scene.config), "planner": planner, "seed": int(seed), "code": code_version}, sort_keys=True)
+    return hashlib.sha256(blob.encode()).hexdigest()[:16]

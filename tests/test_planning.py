@@ -1,0 +1,98 @@
+"""PC-RRT plans, checked not assumed: replay from x_I, validity, goal, determinism, the plan cache."""
+
+import json
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from leaper.errors import PlanningFailed
+from leaper.planning import PlannerConfig, get_plan, plan_scene, replay
+from leaper.planning.cache import cache_folder
+from tests.conftest import load_scene
+
+# (env, contact, algorithm, seed): seeds whose search takes ~0.1-1 CPU-s here. RRT is the
+# paper's planner; Env 3 quasi-static uses KPIECE1, the fastest configuration measured
+# (benchmarks/planning_time.py: RRT needs ~7 CPU-s there). A search is deterministic for its
+# seed, so the generous time limit only guards against a loaded machine.
+CASES = [
+    ("env1", "quasistatic", "rrt", 0),
+    ("env1", "weld", "rrt", 0),
+    ("env2", "quasistatic", "rrt", 1),
+    ("env2", "weld", "rrt", 0),
+    ("env3", "quasistatic", "kpiece", 7),
+    ("env3", "weld", "rrt", 0),
+]
+LIMIT = 120.0
+
+
+@pytest.fixture(scope="module")
+def scenes():
+    return {name: load_scene(name) for name in ("env1", "env2", "env3")}
+
+
+@pytest.mark.parametrize("env, contact, algorithm, seed", CASES)
+def test_plan_replays_within_1mm_and_ends_in_the_goal(scenes, env, contact, algorithm, seed):
+    scene = scenes[env]
+    cfg = PlannerConfig(contact=contact, algorithm=algorithm, time_limit=LIMIT)
+    plan, stats = plan_scene(scene, cfg, seed)
+    assert stats.solved and stats.propagations > 0
+    np.testing.assert_array_equal(plan.states[0], scene.x_I)
+    replayed = replay(scene, plan, contact)
+    assert replayed.shape == plan.states.shape
+    assert np.max(np.abs(replayed - plan.states)[..., :2]) <= 1e-3
+    assert scene.in_goal(replayed[-1])
+    assert all(scene.state_problem(s) is None for s in plan.states)
+    np.testing.assert_allclose(plan.durations, scene.control_dt)
+    assert np.all(np.abs(plan.controls) <= scene.action_limits + 1e-12)
+    for key in ("env", "contact", "seed", "solved", "planning_time_s", "goal_distance_m", "propagations", "algorithm", "content_hash"):
+        assert key in plan.meta
+    assert plan.meta["goal_distance_m"] <= scene.goal_radius
+    # another contact model does not reproduce the plan: the replay really uses the model
+    if contact == "weld":
+        other = replay(scene, plan, "quasistatic")
+        assert np.max(np.abs(other - plan.states)) > 1e-3
+
+
+def test_same_seed_same_plan_in_fresh_processes(scenes):
+    cfg = PlannerConfig(contact="weld", time_limit=LIMIT)
+    a, _ = plan_scene(scenes["env1"], cfg, 1)
+    b, _ = plan_scene(scenes["env1"], cfg, 1)
+    c, _ = plan_scene(scenes["env1"], cfg, 2)
+    np.testing.assert_array_equal(a.states, b.states)
+    np.testing.assert_array_equal(a.controls, b.controls)
+    assert a.meta["content_hash"] == b.meta["content_hash"] != c.meta["content_hash"]
+
+
+def test_no_plan_within_the_limit_raises_with_the_best_distance(scenes):
+    with pytest.raises(PlanningFailed, match=r"best goal distance 0\.\d+ m"):
+        plan_scene(scenes["env3"], PlannerConfig(contact="quasistatic", time_limit=0.05), 0)
+
+
+def test_cache_reuses_a_plan_and_plans_anew_when_scene_or_planner_change(scenes, tmp_path):
+    scene = scenes["env1"]
+    cfg = PlannerConfig(contact="weld", time_limit=LIMIT)
+    first = get_plan(scene, cfg, 0, tmp_path)
+    assert first.meta["cache_hit"] is False
+    folder = cache_folder(scene, cfg, 0, tmp_path)
+    assert (folder / "plan.npz").is_file() and json.loads((folder / "plan.json").read_text())["solved"]
+    again = get_plan(scene, replace(cfg, time_limit=5.0), 0, tmp_path)  # the limit is not part of the key
+    assert again.meta["cache_hit"] is True
+    np.testing.assert_array_equal(again.states, first.states)
+    other_planner = replace(cfg, target_weight=2.0)
+    assert cache_folder(scene, other_planner, 0, tmp_path) != folder
+    assert get_plan(scene, other_planner, 0, tmp_path).meta["cache_hit"] is False
+    moved_goal = load_scene("env1", ["env.goal.position=[0.5,0.58]"])
+    assert cache_folder(moved_goal, cfg, 0, tmp_path) != folder
+    assert cache_folder(scene, cfg, 1, tmp_path) != folder
+    assert len(list(tmp_path.glob("*/plan.npz"))) == 2
+
+
+def test_planner_kpiece_group_selects_kpiece_with_every_other_key_of_pcrrt():
+    from leaper.cli.common import compose_typed
+    from leaper.config import PlanCommand
+
+    kp = compose_typed("plan", PlanCommand, ["planner=kpiece", "planner.contact=weld"]).planner
+    default = compose_typed("plan", PlanCommand, []).planner
+    assert (kp.algorithm, kp.contact, default.algorithm) == ("kpiece", "weld", "rrt")
+    assert replace(kp, algorithm="rrt", contact=default.contact) == default
