@@ -17,6 +17,7 @@ train:
   record_rollouts: 3       # evaluation rollouts drawn top-down in train.rrd at every evaluation
   torch_threads: 2         # torch intra-op threads (2 = both cores of a CI-like machine; 1 when runs share a machine)
   resume: false            # continue the run in this run folder (hydra.run.dir=<it>) from checkpoints/last.pt
+  auto_resume: true        # a job whose run folder already has checkpoints/last.pt (a requeued Slurm job) continues from it
   resume_from: null        # or continue from this checkpoint file / run folder (its final or last checkpoint)
   export_onnx: true        # write policy.onnx (normalisers + actor) at the end
 seed: 0                    # seeds torch, numpy, the envs and the planner

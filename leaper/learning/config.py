@@ -79,6 +79,9 @@ class TrainConfig:
     torch_threads: int = 2
     resume: bool = False
     resume_from: str | None = None
+    # A job that finds checkpoints/last.pt in its own run folder (a preempted Slurm job requeued by
+    # submitit, a relaunched sweep job) continues from it instead of starting over.
+    auto_resume: bool = True
     export_onnx: bool = True
 
     def validate(self) -> "TrainConfig":

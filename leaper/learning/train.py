@@ -176,9 +176,13 @@ def _resume_path(cfg, run_dir: Path) -> Path | None:
 
     if cfg.train.resume_from:
         return checkpoint_file(cfg.train.resume_from)
-    if not cfg.train.resume:
-        return None
     last = run_dir / CHECKPOINTS / "last.pt"
+    if not cfg.train.resume:
+        if cfg.train.auto_resume and last.is_file():
+            print(f"leaper train: {last} exists (an earlier attempt of this job): resuming; "
+                  "train.auto_resume=false starts over", file=sys.stderr)
+            return last
+        return None
     if not last.is_file():
         raise ArtifactError(f"train.resume=true but {last} does not exist; pass hydra.run.dir=<the run folder to continue>")
     return last
