@@ -12,7 +12,6 @@ Flow of `leaper <cmd> <overrides>`:
 
 from __future__ import annotations
 
-import json
 import os
 import sys
 import time
@@ -21,6 +20,7 @@ from pathlib import Path
 from typing import Any, Callable
 
 from leaper.errors import ConfigError, LeaperError
+from leaper.io import write_json_atomic  # noqa: F401  (re-exported for the commands)
 
 CONFIG_MODULE = "leaper.conf"
 # Hydra flags that print information instead of running a job.
@@ -89,7 +89,6 @@ def _closest_key(key: str, schema: type) -> str | None:
 
     def keys(cls, prefix=""):
         for f in dataclasses.fields(cls):
-            t = f.type if isinstance(f.type, type) else None
             default = f.default_factory() if f.default_factory is not dataclasses.MISSING else None
             if dataclasses.is_dataclass(default):
                 yield from keys(type(default), f"{prefix}{f.name}.")
@@ -125,26 +124,6 @@ class RunStatus:
     def finish(self, status: str, **extra: Any) -> None:
         self.info.update(status=status, finished=time.time(), wall_s=time.time() - self.info["started"], **extra)
         self.write()
-
-
-def write_json_atomic(path: Path, data: Any) -> None:
-    """Write JSON to a temporary file beside `path` and rename it into place (never half-written)."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    tmp.write_text(json.dumps(data, indent=2, default=_json_default) + "\n")
-    os.replace(tmp, path)
-
-
-def _json_default(o: Any) -> Any:
-    import numpy as np
-
-    if isinstance(o, np.generic):
-        return o.item()
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, Path):
-        return str(o)
-    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
 
 
 def hydra_command(command: str, schema: type, work: Callable[[Any, Path], Any]) -> Callable[[list[str]], None]:

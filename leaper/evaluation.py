@@ -14,8 +14,6 @@ a folder with an `eval.json` holds a complete evaluation).
 
 from __future__ import annotations
 
-import json
-import os
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
@@ -24,6 +22,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from leaper.errors import ArtifactError, ConfigError
+from leaper.io import write_json_atomic
 from leaper.stats import wilson_interval
 
 if TYPE_CHECKING:
@@ -140,11 +139,6 @@ def check_inputs(cfg: "EvalCommand") -> None:
         from leaper.planning.plan import Plan
 
         Plan.load(cfg.plan).check_env(cfg.env.name)
-    else:
-        try:
-            from leaper.planning import get_plan  # noqa: F401
-        except ImportError:
-            raise ConfigError(f"controller={name} needs plan=<plan.npz> (the planner to make one is not available)") from None
 
 
 def resolve_plan(cfg: "EvalCommand", scene) -> "Plan | None":
@@ -194,21 +188,5 @@ def run_eval(cfg: "EvalCommand", run_dir: Path) -> EvalResult:
     n_rec = min(cfg.eval.record_episodes, result.episodes)
     write_eval_recording(run_dir / "eval.rrd", scene, result, plan, n_rec, recording_id=run_dir.name)
     write_rollouts_mcap(run_dir / "rollouts.mcap", scene, result, n_rec)
-    _write_json_atomic(run_dir / "eval.json", result.to_json())
+    write_json_atomic(run_dir / "eval.json", result.to_json())
     return result
-
-
-def _write_json_atomic(path: Path, data: dict) -> None:
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    tmp.write_text(json.dumps(data, indent=2, default=_plain) + "\n")
-    os.replace(tmp, path)
-
-
-def _plain(o):
-    if isinstance(o, np.generic):
-        return o.item()
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, Path):
-        return str(o)
-    raise TypeError(f"not JSON serialisable: {type(o).__name__}")

@@ -27,7 +27,7 @@ import numpy as np
 from leaper.control.config import ControllerConfig
 from leaper.control.ilqr import QuadraticCost
 from leaper.envs.mjcf import ModelLayout
-from leaper.scene import BODIES, HAND, TARGET, Scene
+from leaper.scene import BODIES, TARGET, Scene
 
 
 class MuJoCoDynamics:

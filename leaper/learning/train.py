@@ -154,7 +154,7 @@ def train(cfg, run_dir: Path) -> dict:
                "randomised_physics": env.randomise}
     if cfg.train.export_onnx:
         summary["onnx"] = str(export_onnx(trainer.policy(), run_dir / "policy.onnx"))
-    from leaper.cli.common import write_json_atomic
+    from leaper.io import write_json_atomic
 
     write_json_atomic(run_dir / "eval.json", summary)
     if recording is not None:
