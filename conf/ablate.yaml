@@ -7,18 +7,24 @@ defaults:
 agent:                     # overrides of conf/agent/ddpg_her.yaml for a 5-d task (see the README's CartPole section)
   hidden: 64               # units per hidden layer (3 x 256 is for the 16-d rearrangement scenes)
   layers: 2                # hidden layers
+  random_eps: 0.1          # random actions 10 % of the time (baselines: 30 %): a random 10 N push topples the pole
+  noise_std: 0.1           # Gaussian exploration noise on the normalised force (baselines: 0.2), same reason
 ablate:
   panels: [b, c, d]        # b: Lambda^{O=0}_{U,S}, c: Lambda^{U=0}_{O,S}, d: Lambda^{S=0.5}_{O,U}
-  ratios: [0.0, 0.25, 0.5, 0.75, 1.0]  # r swept in each panel: the share of B (U in b, O in c and d)
+  ratios: [0.0, 0.25, 0.5, 1.0]  # r swept in each panel: the share of B (U in b, O in c and d)
   seeds: 3                 # training seeds per setting: seed, seed+1, ..., seed+seeds-1
   panel: null              # with ratio: train this one setting only (a Hydra multirun job); null = the grid
   ratio: null              # with panel: the one ratio r to train; null = all of ablate.ratios
   episodes: 300            # training episodes per setting and seed
-  num_envs: 2              # CartPoles stepped as a batch during training (episodes per collection round)
+  num_envs: 8              # CartPoles stepped as a batch during training (episodes per collection round)
+  updates_per_cycle: 160   # gradient updates after each collection round: 20 per episode, as baselines' 40 per 2
   eval_every: 25           # KL and success rate are measured every this many training episodes (and at 0)
   eval_episodes: 200       # rollouts of the deterministic policy from S per measurement (success rate; one KL sample each)
-  kl_k: 1                  # k of the k-nearest-neighbour KL estimator (Wang, Kulkarni & Verdu 2009)
-  kl_reference: 2000       # i.i.d. states of O that every KL estimate compares against
+  kl_estimator: histogram  # KL(rho_pi || O) estimator: histogram (binned, smoothed) | knn (Wang, Kulkarni & Verdu 2009)
+  kl_bins: 8               # histogram: bins per state axis over the state bounds (+1 overflow bin at each end)
+  kl_smoothing: 0.01       # histogram: pseudo-count added to every bin of O (keeps the KL finite)
+  kl_k: 1                  # knn: k of the k-nearest-neighbour estimator
+  kl_reference: 2000       # knn: i.i.d. states of O that every estimate compares against
   workers: 2               # trainings run in parallel processes (one torch thread each)
   collect: null            # a multirun folder: merge its jobs' ablation.csv into figures, train nothing
   optimal:                 # pi* = iLQR from x_I to (x_G, 0, 0, 0); O = states of its rollouts from S
