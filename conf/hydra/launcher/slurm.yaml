@@ -5,7 +5,7 @@
 defaults:
   - submitit_slurm
   - _self_
-timeout_min: 180           # wall-clock limit per job; a 5000-episode Env 1 run takes ~15 min on 2 cores
+timeout_min: 180           # wall-clock limit per job (5000 Env 1 episodes were projected at 56 min on a loaded 2-core machine)
 cpus_per_task: 2           # the env steps on 2 threads; torch uses the rest
 mem_gb: 8                  # replay buffer (1e6 transitions) + MuJoCo worlds fit easily
 partition: null            # your cluster's partition (required on most clusters)
