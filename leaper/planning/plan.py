@@ -47,21 +47,6 @@ class Plan:
     def env(self) -> str | None:
         return self.meta.get("env")
 
-    def resample(self, dt: float) -> "Plan":
-        """The same plan as controls of exactly `dt` seconds: a control held k*dt becomes k steps.
-
-        Only knot states are known without re-simulating, so the states between knots repeat the
-        last knot before them; use it for control replay, and `states` of the original for resets.
-        """
-        steps = np.maximum(1, np.rint(self.durations / dt).astype(int))
-        controls = np.repeat(self.controls, steps, axis=0)
-        return Plan(
-            states=_hold_states(self.states, steps),
-            controls=controls,
-            durations=np.full(len(controls), dt),
-            meta={**self.meta, "resampled_dt": dt},
-        )
-
     def save(self, folder: Path) -> tuple[Path, Path]:
         folder = Path(folder)
         folder.mkdir(parents=True, exist_ok=True)
@@ -99,12 +84,3 @@ class Plan:
     def check_env(self, env_name: str) -> None:
         if self.env is not None and self.env != env_name:
             raise ArtifactError(f"the plan was made for {self.env}, not {env_name}; pass env={self.env} or a plan of {env_name}")
-
-
-def _hold_states(states: np.ndarray, steps: np.ndarray) -> np.ndarray:
-    """Knot states repeated so that index t of the resampled plan maps to the last knot before it."""
-    out = [states[0]]
-    for k, n in enumerate(steps):
-        out.extend([states[k]] * (n - 1))
-        out.append(states[k + 1])
-    return np.asarray(out)
