@@ -110,12 +110,22 @@ def prevalidate(config_name: str, schema: type, argv: list[str]) -> None:
         compose_typed(config_name, schema, job)
 
 
+def machine() -> dict[str, Any]:
+    """Where a run ran, so a report can say which machine each number came from."""
+    import platform
+
+    load = os.getloadavg()[0] if hasattr(os, "getloadavg") else None
+    return {"host": platform.node(), "cpus": os.cpu_count(), "processor": platform.processor() or platform.machine(),
+            "platform": platform.platform(), "load_avg_1m_at_start": load}
+
+
 class RunStatus:
     """`run.json` in the run folder: command, status, timings, error; rewritten atomically."""
 
     def __init__(self, run_dir: Path, command: str):
         self.path = run_dir / "run.json"
-        self.info: dict[str, Any] = {"command": command, "status": "running", "started": time.time(), "pid": os.getpid()}
+        self.info: dict[str, Any] = {"command": command, "status": "running", "started": time.time(), "pid": os.getpid(),
+                                     "machine": machine()}
         self.write()
 
     def write(self) -> None:

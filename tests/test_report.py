@@ -12,10 +12,10 @@ from leaper.analysis import aggregate as agg
 from leaper.analysis.runs import find_runs
 
 
-def make_run(folder, command, config, files, status="completed"):
+def make_run(folder, command, config, files, status="completed", **info):
     (folder / ".hydra").mkdir(parents=True)
     (folder / ".hydra" / "config.yaml").write_text(yaml.safe_dump(config))
-    (folder / "run.json").write_text(json.dumps({"command": command, "status": status}))
+    (folder / "run.json").write_text(json.dumps({"command": command, "status": status, **info}))
     for name, text in files.items():
         (folder / name).write_text(text)
 
@@ -38,9 +38,12 @@ def sweep(tmp_path):
         (0.5, 0): [0.2, 0.9, 0.95, 1.0], (0.5, 1): [0.1, 0.7, 0.85, 1.0],
     }
     for k, ((alpha, seed), succ) in enumerate(curves.items()):
-        cfg = {"env": {"name": "env1"}, "reset": {"alpha": alpha, "plan": None}, "planner": {"contact": "quasistatic"}, "seed": seed}
+        cfg = {"env": {"name": "env1"}, "reset": {"alpha": alpha, "plan": None}, "planner": {"contact": "quasistatic"}, "seed": seed,
+               "train": {"episodes": 400, "num_envs": 4, "updates_per_cycle": 40, "eval_every": 100, "eval_episodes": 20,
+                         "final_eval_episodes": 100}}
         make_run(root / f"{k}_alpha={alpha},seed={seed}", "train", cfg,
-                 {"metrics.csv": metrics_csv(succ), "eval.json": eval_json("env1", "policy", succ[-1])})
+                 {"metrics.csv": metrics_csv(succ), "eval.json": eval_json("env1", "policy", succ[-1])},
+                 wall_s=60.0 * (1 + seed), machine={"host": "box", "cpus": 2, "processor": "x86_64"})
     cfg = {"env": {"name": "env1"}, "reset": {"alpha": 0.5}, "planner": {"contact": "weld"}, "seed": 0}
     make_run(root / "4_weld", "train", cfg, {"metrics.csv": metrics_csv([0.0, 0.8, 0.9, 0.95]), "eval.json": eval_json("env1", "policy", 0.95)})
     make_run(root / "5_killed", "train", cfg, {"metrics.csv": metrics_csv([0.1])}, status="running")
@@ -85,6 +88,9 @@ def test_report_cli_writes_figures_and_every_run(sweep):
     assert "| env1 | 0.10 [" in md  # open-loop column of the controller table
     assert "| env1 | weld | 3 | 100% | 1.00 |" in md
     assert "| env1 | HER | 2 | 1 | 400 |" in md
+    # every aggregate states what it is made of: seeds, budget, schedule, evaluation protocol, wall time, machine
+    assert "| env1 | QS LeaPER | 0, 1 | 400 | 4 x 40 | 100 / 20 | 100 | 1.5 (1.0-2.0) |" in md
+    assert "box (2 CPUs, x86_64)" in md and "not recorded for" in md
 
 
 def test_report_of_nothing_is_an_error(tmp_path):

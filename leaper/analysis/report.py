@@ -7,8 +7,6 @@ report never leaves a half-written one): `report.md`, `learning_curves.png/.svg`
 
 from __future__ import annotations
 
-import os
-import platform
 import shutil
 import tempfile
 import time
@@ -95,6 +93,63 @@ def _fmt_eps(v: float) -> str:
     return f"{v:.0f}" if np.isfinite(v) else "not reached"
 
 
+def _distinct(values) -> str:
+    """The distinct values of one setting across runs, e.g. `5000` or `1500, 5000`."""
+    vals = sorted({"—" if v is None else str(v) for v in values})
+    return ", ".join(vals)
+
+
+def _minutes(runs: list[Run]) -> str:
+    walls = [r.wall_s for r in runs if r.wall_s is not None]
+    return f"{np.median(walls) / 60:.1f} ({min(walls) / 60:.1f}-{max(walls) / 60:.1f})" if walls else "—"
+
+
+def _machines(runs: list[Run]) -> str:
+    """The machines the runs recorded in run.json (older runs did not record one)."""
+    seen = sorted({f"{m.get('host', '?')} ({m.get('cpus', '?')} CPUs, {m.get('processor', '?')})"
+                   for r in runs if isinstance(m := r.info.get("machine"), dict)})
+    unknown = sum(1 for r in runs if not isinstance(r.info.get("machine"), dict))
+    parts = seen + ([f"not recorded for {unknown} runs"] if unknown else [])
+    return "; ".join(parts) if parts else "not recorded"
+
+
+def settings_lines(train: list[Run], evals: list[Run]) -> list[str]:
+    """What the aggregates are made of: budgets, schedules, evaluation protocol, seeds, wall times.
+
+    A number in a report means little without them, and runs of one cell may differ (a sweep
+    that overrode a budget), so every cell lists the distinct values of its runs.
+    """
+    lines: list[str] = []
+    if train:
+        lines += ["## Settings of the training runs", "",
+                  "| env | method | seeds | episodes | envs x updates per cycle | eval every / episodes | final eval episodes | "
+                  "wall time per run, min (median, range) |", "|---|---|---|---|---|---|---|---|"]
+        groups: dict[tuple[str, str], list[Run]] = {}
+        for r in train:
+            groups.setdefault((r.env, r.method), []).append(r)
+        for (env, method), rs in sorted(groups.items(), key=lambda kv: (kv[0][0], _order(kv[0][1]))):
+            t = [r.config.get("train", {}) for r in rs]
+            schedule = _distinct(f"{c.get('num_envs')} x {c.get('updates_per_cycle')}" for c in t)
+            evaluation = _distinct(f"{c.get('eval_every')} / {c.get('eval_episodes')}" for c in t)
+            lines.append(f"| {env} | {method} | {_distinct(r.seed for r in rs)} | {_distinct(c.get('episodes') for c in t)} | "
+                         f"{schedule} | {evaluation} | {_distinct(c.get('final_eval_episodes') for c in t)} | {_minutes(rs)} |")
+        lines.append("")
+    if evals:
+        lines += ["## Settings of the evaluation runs", "",
+                  "| env | controller | runs | episodes | eval seed | randomised physics | obs. noise | action delay | wall time, min |",
+                  "|---|---|---|---|---|---|---|---|---|"]
+        groups = {}
+        for r in evals:
+            groups.setdefault((r.env, r.method), []).append(r)
+        for (env, ctrl), rs in sorted(groups.items()):
+            e = [r.config.get("eval", {}) for r in rs]
+            lines.append(f"| {env} | {ctrl} | {len(rs)} | {_distinct(c.get('episodes') for c in e)} | {_distinct(r.seed for r in rs)} | "
+                         f"{_distinct(c.get('randomise') for c in e)} | {_distinct(c.get('obs_noise') for c in e)} | "
+                         f"{_distinct(c.get('action_delay') for c in e)} | {_minutes(rs)} |")
+        lines.append("")
+    return lines
+
+
 def build_report(paths: list[str | Path], out: str | Path, threshold: float = 0.8) -> Path:
     runs = find_runs(paths)
     if not runs:
@@ -123,10 +178,11 @@ def _write(runs: list[Run], out: Path, threshold: float, paths) -> str:
         "# LeaPER report",
         "",
         f"Made by `leaper report` on {time.strftime('%Y-%m-%d %H:%M')} from {', '.join(f'`{p}`' for p in paths)}; "
-        f"machine: {platform.machine()}, {os.cpu_count()} CPUs. {len(runs)} runs found: "
+        f"runs made on: {_machines(runs)}. {len(runs)} runs found: "
         f"{len(train)} train, {len(evals)} eval, {len(plans)} plan complete; {len(runs) - len(ok)} incomplete.",
         "",
     ]
+    lines += settings_lines(train, evals)
     if train:
         curves = agg.learning_curves(train)
         files = plot_learning_curves(curves, out)

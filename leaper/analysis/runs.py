@@ -35,6 +35,13 @@ class Run:
     status: str
     config: dict[str, Any]
     problems: list[str] = field(default_factory=list)
+    info: dict[str, Any] = field(default_factory=dict)  # run.json: command, status, wall_s, ...
+
+    @property
+    def wall_s(self) -> float | None:
+        """Wall time of the command (run.json), None when it did not record one."""
+        w = self.info.get("wall_s")
+        return float(w) if w is not None else None
 
     @property
     def env(self) -> str:
@@ -100,6 +107,7 @@ def load_run(folder: Path) -> Run:
         info = json.loads((folder / "run.json").read_text())
         command, status = info.get("command", "?"), info.get("status", "?")
     except (OSError, json.JSONDecodeError):
+        info = {}
         overrides = folder / ".hydra" / "hydra.yaml"
         command = _command_from_hydra(overrides)
         status = "unknown (no run.json)"
@@ -108,7 +116,7 @@ def load_run(folder: Path) -> Run:
     for name in REQUIRED.get(command, ()):
         if not (folder / name).is_file():
             problems.append(f"missing {name}")
-    return Run(folder, command, status, config, problems)
+    return Run(folder, command, status, config, problems, info)
 
 
 def _command_from_hydra(path: Path) -> str:
