@@ -9,6 +9,9 @@ vs the machine's matmul rate.
   (TorchRL Collector over the MuJoCo env), updates/s while updating (HER sampling + update),
   seconds per 1000 episodes, and the projected wall time of a 5000-episode run with evaluation.
 
+- `schedules`: the same real training with other envs x updates-per-cycle schedules (default 2x40,
+  baselines' one-worker ratio of 20 updates per episode; the shipped default is 4x40, 10 per episode).
+
   nice .venv/bin/python benchmarks/train_throughput.py --threads 2 --episodes 60
 """
 
@@ -77,7 +80,7 @@ def _rate(fn, seconds: float) -> float:
     return n / (time.perf_counter() - t0)
 
 
-def real_training(episodes: int, threads: int) -> dict:
+def real_training(episodes: int, threads: int, overrides: tuple[str, ...] = ()) -> dict:
     from leaper.cli.common import compose_typed
     from leaper.config import TrainCommand
     from leaper.envs.rearrangement import RearrangementEnv
@@ -86,7 +89,7 @@ def real_training(episodes: int, threads: int) -> dict:
     from leaper.learning.trainer import Trainer
     from leaper.scene import Scene
 
-    cfg = compose_typed("train", TrainCommand, [f"train.episodes={episodes}", f"env.physics.threads={threads}"])
+    cfg = compose_typed("train", TrainCommand, [f"train.episodes={episodes}", f"env.physics.threads={threads}", *overrides])
     scene = Scene.from_config(cfg.env)
     env = RearrangementEnv(scene, num_envs=cfg.train.num_envs, seed=0)
     eval_env = RearrangementEnv(scene, num_envs=cfg.train.eval_episodes, seed=1)
@@ -122,12 +125,19 @@ def main(argv=None) -> None:
     ap.add_argument("--threads", type=int, default=2, help="torch and MuJoCo threads")
     ap.add_argument("--episodes", type=int, default=60, help="training episodes of the real-training measurement")
     ap.add_argument("--out", type=Path, default=RESULTS / "train_throughput.json")
+    ap.add_argument("--schedules", nargs="*", default=["2x40"],
+                    help="also measure these envs x updates-per-cycle schedules in the same run (e.g. 2x40: baselines' one worker)")
     args = ap.parse_args(argv)
     torch.set_num_threads(args.threads)
     load0 = os.getloadavg()
     result = {"benchmark": "train_throughput", "threads": args.threads, "cpus": os.cpu_count(), "load_at_start": load0,
               "matmul_gflops": matmul_gflops(), "plain_torch_updates_per_s": plain_torch_updates_per_s()}
-    result["training"] = real_training(args.episodes, args.threads)
+    result["training"] = real_training(args.episodes, args.threads)  # the shipped defaults (conf/train.yaml)
+    result["schedules"] = {}
+    for sched in args.schedules:  # side by side in this process, so their ratio is not the machine's noise
+        envs, updates = sched.split("x")
+        result["schedules"][sched] = real_training(args.episodes, args.threads,
+                                                   (f"train.num_envs={envs}", f"train.updates_per_cycle={updates}"))
     result["ratio_training_vs_plain"] = result["training"]["updates_per_s_training"] / result["plain_torch_updates_per_s"]
     result["ratio_update_only_vs_plain"] = result["training"]["torchrl_update_only_per_s"] / result["plain_torch_updates_per_s"]
     result["load_at_end"] = os.getloadavg()
