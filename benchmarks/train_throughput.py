@@ -9,8 +9,8 @@ vs the machine's matmul rate.
   (TorchRL Collector over the MuJoCo env), updates/s while updating (HER sampling + update),
   seconds per 1000 episodes, and the projected wall time of a 5000-episode run with evaluation.
 
-- `schedules`: the same real training with other envs x updates-per-cycle schedules (default 2x40,
-  baselines' one-worker ratio of 20 updates per episode; the shipped default is 4x40, 10 per episode).
+- `schedules`: the same real training with other envs x updates-per-cycle schedules (default 4x40,
+  baselines' two-worker ratio of 10 updates per episode; the shipped default is 2x40, 20 per episode).
 
   nice .venv/bin/python benchmarks/train_throughput.py --threads 2 --episodes 60
 """
@@ -125,8 +125,8 @@ def main(argv=None) -> None:
     ap.add_argument("--threads", type=int, default=2, help="torch and MuJoCo threads")
     ap.add_argument("--episodes", type=int, default=60, help="training episodes of the real-training measurement")
     ap.add_argument("--out", type=Path, default=RESULTS / "train_throughput.json")
-    ap.add_argument("--schedules", nargs="*", default=["2x40"],
-                    help="also measure these envs x updates-per-cycle schedules in the same run (e.g. 2x40: baselines' one worker)")
+    ap.add_argument("--schedules", nargs="*", default=["4x40"],
+                    help="also measure these envs x updates-per-cycle schedules in the same run (4x40: baselines' two workers)")
     args = ap.parse_args(argv)
     torch.set_num_threads(args.threads)
     load0 = os.getloadavg()

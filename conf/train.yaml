@@ -7,9 +7,9 @@ defaults:
   - _self_
 train:
   episodes: 5000           # training episodes in total
-  num_envs: 4              # environments stepped as a batch: each cycle plays one episode in each
-  updates_per_cycle: 40    # gradient steps (batch agent.batch_size) per cycle: 10 per episode, baselines' HER with 2
-                           # workers x 2 rollouts (1 worker: 40 per 2 episodes; README "Training" says why we halved it)
+  num_envs: 2              # environments stepped as a batch: each cycle plays one episode in each
+  updates_per_cycle: 40    # gradient steps (batch agent.batch_size) per cycle: baselines' HER, 40 per 2 episodes
+                           # (num_envs=4 halves the updates per episode: ~1.6x faster, ~2x the episodes; README "Training")
   eval_every: 100          # evaluate the deterministic policy every this many training episodes (a metrics.csv row)
   eval_episodes: 20        # episodes per periodic evaluation (from S, randomised physics)
   eval_num_envs: 20        # evaluation environments stepped as a batch

@@ -68,7 +68,7 @@ class AgentConfig:
 @dataclass
 class TrainConfig:
     episodes: int = 5000
-    num_envs: int = 4
+    num_envs: int = 2
     updates_per_cycle: int = 40
     eval_every: int = 100
     eval_episodes: int = 20
