@@ -54,6 +54,8 @@ def sweep(tmp_path):
         make_run(tmp_path / "plans" / str(k), "plan", {"env": {"name": "env1"}, "planner": {"contact": "weld"}},
                  {"plan.json": json.dumps({"env": "env1", "contact": "weld", "planning_time_s": t, "solved": True, "length": 30}),
                   "plan.npz": ""})
+    make_run(tmp_path / "plans" / "3", "plan", {"env": {"name": "env1"}, "planner": {"contact": "weld", "time_limit": 60.0}}, {},
+             status="failed", error_type="PlanningFailed")  # ran out of time: a result, written without a plan
     return tmp_path
 
 
@@ -83,10 +85,11 @@ def test_report_cli_writes_figures_and_every_run(sweep):
     for f in ("learning_curves.png", "learning_curves.svg", "episodes_to_80.png", "episodes_to_80.svg"):
         assert (out / f).stat().st_size > 1000
     listing = md.split("## Runs")[1]
-    assert listing.count("| train |") == 6 and listing.count("| eval |") == 3 and listing.count("| plan |") == 3
+    assert listing.count("| train |") == 6 and listing.count("| eval |") == 3 and listing.count("| plan |") == 4
     assert "5_killed" in md.split("## Incomplete runs")[1]
     assert "| env1 | 0.10 [" in md  # open-loop column of the controller table
-    assert "| env1 | weld | 3 | 100% | 1.00 |" in md
+    assert "| env1 | weld | 4 | 75% | 1.50 |" in md  # the unsolved trial counts at its time limit
+    assert "plans/3" not in md.split("## Incomplete runs")[1].split("## Runs")[0]
     assert "| env1 | HER | 2 | 1 | 400 |" in md
     # every aggregate states what it is made of: seeds, budget, schedule, evaluation protocol, wall time, machine
     assert "| env1 | QS LeaPER | 0, 1 | 400 | 4 x 40 | 100 / 20 | 100 | 1.5 (1.0-2.0) |" in md

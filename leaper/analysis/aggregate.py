@@ -135,6 +135,12 @@ class PlanningCell:
 def planning_table(plan_runs: list[Run]) -> dict[tuple[str, str], PlanningCell]:
     cells: dict[tuple[str, str], PlanningCell] = {}
     for run in plan_runs:
+        if run.unsolved_plan:  # counted as unsolved at the time limit (a censored time), never dropped
+            planner = run.config.get("planner", {})
+            c = cells.setdefault((run.env, str(planner.get("contact", "?"))), PlanningCell([], [], []))
+            c.times.append(float(planner.get("time_limit", float("nan"))))
+            c.solved.append(False)
+            continue
         p = run.json("plan.json")
         c = cells.setdefault((str(p.get("env", run.env)), str(p.get("contact", run.method))), PlanningCell([], [], []))
         c.times.append(float(p["planning_time_s"]))

@@ -223,10 +223,12 @@ def _write(runs: list[Run], out: Path, threshold: float, paths) -> str:
         lines.append("")
     if plans:
         cells = agg.planning_table(plans)
-        lines += ["## Planning time (PC-RRT)", "", "| env | contact | trials | solved | median s | 80th pct. s | mean plan length |",
+        lines += ["## Planning time (PC-RRT)", "", "Trials that found no plan within `planner.time_limit` count as unsolved at the time limit.", "",
+                  "| env | contact | trials | solved | median s | 80th pct. s | mean plan length |",
                   "|---|---|---|---|---|---|---|"]
         for (env, contact), c in sorted(cells.items()):
-            lines.append(f"| {env} | {contact} | {len(c.times)} | {np.mean(c.solved):.0%} | {c.median:.2f} | {c.p80:.2f} | {np.mean(c.lengths):.1f} |")
+            length = f"{np.mean(c.lengths):.1f}" if c.lengths else "—"
+            lines.append(f"| {env} | {contact} | {len(c.times)} | {np.mean(c.solved):.0%} | {c.median:.2f} | {c.p80:.2f} | {length} |")
         lines.append("")
     bad = [r for r in runs if not r.ok]
     if bad:

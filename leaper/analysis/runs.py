@@ -52,6 +52,11 @@ class Run:
         return self.config.get("seed")
 
     @property
+    def unsolved_plan(self) -> bool:
+        """A `leaper plan` run whose search ended without a solution (it writes no plan by design)."""
+        return self.command == "plan" and self.status == "failed" and self.info.get("error_type") == "PlanningFailed"
+
+    @property
     def ok(self) -> bool:
         return not self.problems
 
@@ -111,9 +116,10 @@ def load_run(folder: Path) -> Run:
         overrides = folder / ".hydra" / "hydra.yaml"
         command = _command_from_hydra(overrides)
         status = "unknown (no run.json)"
-    if status != "completed":
+    unsolved = command == "plan" and status == "failed" and info.get("error_type") == "PlanningFailed"
+    if status != "completed" and not unsolved:  # a search that ran out of time is a result (unsolved), not a broken run
         problems.append(f"status {status}")
-    for name in REQUIRED.get(command, ()):
+    for name in REQUIRED.get(command, ()) if not unsolved else ():
         if not (folder / name).is_file():
             problems.append(f"missing {name}")
     return Run(folder, command, status, config, problems, info)
