@@ -115,8 +115,16 @@ def machine() -> dict[str, Any]:
     import platform
 
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else None
-    return {"host": platform.node(), "cpus": os.cpu_count(), "processor": platform.processor() or platform.machine(),
+    return {"host": platform.node(), "cpus": os.cpu_count(), "processor": _cpu_model() or platform.processor() or platform.machine(),
             "platform": platform.platform(), "load_avg_1m_at_start": load}
+
+
+def _cpu_model() -> str | None:
+    try:
+        with open("/proc/cpuinfo") as f:
+            return next((line.split(":", 1)[1].strip() for line in f if line.startswith("model name")), None)
+    except OSError:
+        return None
 
 
 class RunStatus:

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from leaper.analysis import aggregate as agg
-from leaper.analysis.runs import Run, find_runs
+from leaper.analysis.runs import Run, display_path, find_runs
 from leaper.errors import ArtifactError
 
 METHOD_ORDER = ["HER", "Weld LeaPER", "QS LeaPER", "Dynamic LeaPER"]
@@ -233,8 +233,8 @@ def _write(runs: list[Run], out: Path, threshold: float, paths) -> str:
     bad = [r for r in runs if not r.ok]
     if bad:
         lines += ["## Incomplete runs (not in the aggregates above)", "", "| run | command | problems |", "|---|---|---|"]
-        lines += [f"| `{r.path}` | {r.command} | {'; '.join(r.problems)} |" for r in bad]
+        lines += [f"| `{display_path(r.path)}` | {r.command} | {'; '.join(r.problems)} |" for r in bad]
         lines.append("")
     lines += ["## Runs", "", "| run | command | env | method | seed | status |", "|---|---|---|---|---|---|"]
-    lines += [f"| `{r.path}` | {r.command} | {r.env} | {r.method} | {r.seed} | {r.status} |" for r in runs]
+    lines += [f"| `{display_path(r.path)}` | {r.command} | {r.env} | {r.method} | {r.seed} | {r.status} |" for r in runs]
     return "\n".join(lines) + "\n"

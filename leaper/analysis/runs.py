@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import csv
 import json
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -139,4 +140,17 @@ def find_runs(paths: list[str | Path]) -> list[Run]:
         for cfg in sorted(p.rglob(".hydra/config.yaml")) if p.is_dir() else []:
             folder = cfg.parent.parent.resolve()
             found.setdefault(folder, load_run(folder))
-    return sorted(found.values(), key=lambda r: str(r.path))
+    return sorted(found.values(), key=lambda r: natural_key(str(r.path)))
+
+
+def natural_key(text: str) -> list:
+    """Sort key that orders sweep jobs 2_... before 10_... (numbers compared as numbers)."""
+    return [int(part) if part.isdigit() else part for part in re.split(r"(\d+)", text)]
+
+
+def display_path(path: Path) -> str:
+    """A run's path as a report shows it: relative to the working folder when below it (portable docs)."""
+    try:
+        return str(path.relative_to(Path.cwd()))
+    except ValueError:
+        return str(path)
