@@ -46,7 +46,7 @@ def plot_learning_curves(curves: list[agg.Curve], out: Path) -> list[str]:
     for ax, env in zip(axes[0], envs):
         for c in sorted((c for c in curves if c.env == env), key=lambda c: _order(c.method)):
             ax.plot(c.episodes, c.mean, label=f"{c.method} (n={c.seeds})")
-            ax.fill_between(c.episodes, c.low, c.high, alpha=0.25)
+            ax.fill_between(c.episodes, np.clip(c.low, 0, 1), np.clip(c.high, 0, 1), alpha=0.25)  # a rate's band: in [0, 1]
         ax.set_title(env)
         ax.set_xlabel("training episodes")
         ax.set_ylim(-0.02, 1.02)
