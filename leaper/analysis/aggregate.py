@@ -13,7 +13,7 @@
 from __future__ import annotations
 
 from collections import defaultdict
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 from scipy import stats
@@ -73,7 +73,8 @@ def episodes_to_success(rows: list[dict], threshold: float = 0.8) -> float:
 class EpisodesToSuccess:
     env: str
     method: str
-    per_seed: list[float]  # inf = never reached within the run's budget
+    per_seed: list[float]  # in seed order; inf = never reached within the run's budget
+    seeds: list = field(default_factory=list)  # the seed of each entry of per_seed
 
     @property
     def reached(self) -> int:
@@ -84,10 +85,14 @@ class EpisodesToSuccess:
 
 
 def episodes_to_threshold(train_runs: list[Run], threshold: float = 0.8) -> list[EpisodesToSuccess]:
-    groups: dict[tuple[str, str], list[float]] = defaultdict(list)
+    groups: dict[tuple[str, str], list[tuple]] = defaultdict(list)
     for run in train_runs:
-        groups[(run.env, run.method)].append(episodes_to_success(run.metrics(), threshold))
-    return [EpisodesToSuccess(env, method, sorted(v)) for (env, method), v in sorted(groups.items())]
+        groups[(run.env, run.method)].append((run.seed if run.seed is not None else -1, episodes_to_success(run.metrics(), threshold)))
+    out = []
+    for (env, method), v in sorted(groups.items()):
+        v.sort(key=lambda sv: sv[0])
+        out.append(EpisodesToSuccess(env, method, [e for _, e in v], [sd for sd, _ in v]))
+    return out
 
 
 @dataclass

@@ -196,7 +196,7 @@ def _write(runs: list[Run], out: Path, threshold: float, paths) -> str:
                   "|---|---|---|---|---|---|---|---|"]
         for r in sorted(rows, key=lambda r: (r.env, _order(r.method))):
             lines.append(f"| {r.env} | {r.method} | {len(r.per_seed)} | {r.reached} | {_fmt_eps(r.percentile(50))} | "
-                         f"{_fmt_eps(r.percentile(20))} | {_fmt_eps(r.percentile(80))} | {', '.join(_fmt_eps(v) for v in r.per_seed)} |")
+                         f"{_fmt_eps(r.percentile(20))} | {_fmt_eps(r.percentile(80))} | {', '.join(f'{_fmt_eps(v)} (seed {sd})' for sd, v in zip(r.seeds, r.per_seed))} |")
         lines += ["", "## Final success of training runs", "",
                   "| env | method | seeds | mean final success | IQM (rliable) | IQM 90 % CI (stratified bootstrap) |",
                   "|---|---|---|---|---|---|"]
