@@ -90,7 +90,7 @@ def test_report_cli_writes_figures_and_every_run(sweep):
     assert "| env1 | 0.10 [" in md  # open-loop column of the controller table
     assert "| env1 | weld | 4 | 75% | 1.50 |" in md  # the unsolved trial counts at its time limit
     assert "plans/3" not in md.split("## Incomplete runs")[1].split("## Runs")[0]
-    assert "| env1 | HER | 2 | 1 | 400 |" in md
+    assert "| env1 | HER | 2 | 1 | 400 |" in md and "400 (seed 0), not reached (seed 1) |" in md  # seed order, not sorted values
     # every aggregate states what it is made of: seeds, budget, schedule, evaluation protocol, wall time, machine
     assert "| env1 | QS LeaPER | 0, 1 | 400 | 4 x 40 | 100 / 20 | 100 | 1.5 (1.0-2.0) |" in md
     assert "box (2 CPUs, x86_64)" in md and "not recorded for" in md
