@@ -46,8 +46,8 @@ def check_sweep_then_report(root: Path, sweep: Path, expected_jobs: int) -> None
     leaper(["report", str(sweep)], root)
     md = (sweep / "report" / "report.md").read_text()
     listing = md.split("## Runs")[1]
-    for job in jobs:
-        assert str(job.resolve()) in listing
+    for job in jobs:  # the report ran in `root`: it names runs relative to it
+        assert f"`{job.resolve().relative_to(root.resolve())}`" in listing
     assert "| env1 | HER | 2 |" in md and "| env1 | Weld LeaPER | 2 |" in md
     assert (sweep / "report" / "learning_curves.png").is_file()
 
