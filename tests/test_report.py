@@ -75,6 +75,8 @@ def test_aggregates(sweep):
     eps = {r.method: r.per_seed for r in agg.episodes_to_threshold(train, 0.8)}
     assert eps["QS LeaPER"] == [200.0, 300.0]
     assert eps["HER"] == [400.0, float("inf")]  # one seed never reached 80 %: reported, not dropped
+    budgets = {r.method: r.budget for r in agg.episodes_to_threshold(train, 0.8)}
+    assert budgets["HER"] == 400.0  # "not reached" means: not within the 400 episodes these runs trained
 
 
 def test_report_cli_writes_figures_and_every_run(sweep):

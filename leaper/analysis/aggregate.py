@@ -75,6 +75,7 @@ class EpisodesToSuccess:
     method: str
     per_seed: list[float]  # in seed order; inf = never reached within the run's budget
     seeds: list = field(default_factory=list)  # the seed of each entry of per_seed
+    budget: float = float("nan")  # the most episodes any of these runs trained (what "not reached" means)
 
     @property
     def reached(self) -> int:
@@ -87,11 +88,13 @@ class EpisodesToSuccess:
 def episodes_to_threshold(train_runs: list[Run], threshold: float = 0.8) -> list[EpisodesToSuccess]:
     groups: dict[tuple[str, str], list[tuple]] = defaultdict(list)
     for run in train_runs:
-        groups[(run.env, run.method)].append((run.seed if run.seed is not None else -1, episodes_to_success(run.metrics(), threshold)))
+        rows = run.metrics()
+        trained = max((r["episodes"] for r in rows), default=0.0)
+        groups[(run.env, run.method)].append((run.seed if run.seed is not None else -1, episodes_to_success(rows, threshold), trained))
     out = []
     for (env, method), v in sorted(groups.items()):
         v.sort(key=lambda sv: sv[0])
-        out.append(EpisodesToSuccess(env, method, [e for _, e in v], [sd for sd, _ in v]))
+        out.append(EpisodesToSuccess(env, method, [e for _, e, _ in v], [sd for sd, _, _ in v], max(b for _, _, b in v)))
     return out
 
 

@@ -67,8 +67,8 @@ def plot_episodes_to_threshold(rows: list[agg.EpisodesToSuccess], out: Path, thr
     envs = sorted({r.env for r in rows})
     methods = sorted({r.method for r in rows}, key=_order)
     width = 0.8 / max(1, len(methods))
+    labelled: dict[str, bool] = {}
     fig, ax = plt.subplots(figsize=(1.8 + 1.6 * len(envs), 3.4))
-    budget = max([max([e for e in r.per_seed if np.isfinite(e)], default=0.0) for r in rows], default=0.0)
     for k, method in enumerate(methods):
         for i, env in enumerate(envs):
             r = next((r for r in rows if r.env == env and r.method == method), None)
@@ -76,12 +76,17 @@ def plot_episodes_to_threshold(rows: list[agg.EpisodesToSuccess], out: Path, thr
                 continue
             med, lo, hi = r.percentile(50), r.percentile(20), r.percentile(80)
             x = i + (k - (len(methods) - 1) / 2) * width
-            shown = med if np.isfinite(med) else budget * 1.05
-            ax.bar(x, shown, width, color=f"C{k}", label=method if i == 0 else None, hatch=None if np.isfinite(med) else "//")
+            # A median that was never reached is drawn hatched up to the runs' budget, labelled "> budget".
+            shown = med if np.isfinite(med) else r.budget
+            ax.bar(x, shown, width, color=f"C{k}", label=method if not labelled.get(method) else None,
+                   hatch=None if np.isfinite(med) else "//")
+            labelled[method] = True
+            if not np.isfinite(med):
+                ax.text(x, shown, f"> {r.budget:.0f}", ha="center", va="bottom", fontsize=7)
             if np.isfinite(lo):
-                ax.errorbar(x, shown, yerr=[[shown - lo], [(hi if np.isfinite(hi) else budget * 1.05) - shown]], color="k", capsize=3)
+                ax.errorbar(x, shown, yerr=[[shown - lo], [(hi if np.isfinite(hi) else r.budget) - shown]], color="k", capsize=3)
     ax.set_xticks(range(len(envs)), envs)
-    ax.set_ylabel(f"episodes to {threshold:.0%} success\n(median, 20th-80th pct.)")
+    ax.set_ylabel(f"episodes to {threshold:.0%} success\n(median, 20th-80th pct.; hatched: not reached)")
     ax.legend(fontsize=8)
     ax.grid(axis="y", alpha=0.3)
     files = _save(fig, out, f"episodes_to_{int(threshold * 100)}")
