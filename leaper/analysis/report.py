@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from leaper.analysis import aggregate as agg
-from leaper.analysis.runs import Run, display_path, find_runs
+from leaper.analysis.runs import Run, display_path, find_runs, natural_key
 from leaper.errors import ArtifactError
 
 METHOD_ORDER = ["HER", "Weld LeaPER", "QS LeaPER", "Dynamic LeaPER"]
@@ -100,7 +100,7 @@ def _fmt_eps(v: float) -> str:
 
 def _distinct(values) -> str:
     """The distinct values of one setting across runs, e.g. `5000` or `1500, 5000`."""
-    vals = sorted({"—" if v is None else str(v) for v in values})
+    vals = sorted({"—" if v is None else str(v) for v in values}, key=natural_key)  # seeds 2 before 10
     return ", ".join(vals)
 
 
