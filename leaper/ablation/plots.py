@@ -7,12 +7,12 @@ with a single seed). Written as PNG and SVG, each atomically.
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
 
 from leaper.ablation.mixtures import PANELS, SYMBOL
+from leaper.io import atomic_path
 
 
 def mean_ci90(values: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -74,9 +74,8 @@ def plot_panel(rows: list[dict], panel: str, stem: Path) -> list[Path]:
     out = []
     for ext in ("png", "svg"):
         path = Path(f"{stem}.{ext}")
-        tmp = path.with_name(f".{path.name}.tmp{os.getpid()}.{ext}")
-        fig.savefig(tmp, dpi=120)
-        os.replace(tmp, path)
+        with atomic_path(path) as tmp:
+            fig.savefig(tmp, dpi=120)
         out.append(path)
     plt.close(fig)
     return out

@@ -35,6 +35,7 @@ from leaper.ablation.optimal import optimal_state_distribution, rollout_optimal_
 from leaper.ablation.plots import plot_panel
 from leaper.envs.cartpole import CartPoleConfig, CartPoleEnv
 from leaper.errors import ArtifactError
+from leaper.io import atomic_path, write_json_atomic, write_text_atomic
 from leaper.learning.config import AgentConfig
 
 COLUMNS = ("panel", "lambda", "ratio", "w_start", "w_uniform", "w_optimal", "seed",
@@ -84,9 +85,7 @@ def write_csv_atomic(path: Path, rows: list[dict]) -> None:
     writer.writeheader()
     for r in sorted(rows, key=lambda r: (r["panel"], float(r["ratio"]), int(r["seed"]), int(r["episodes"]))):
         writer.writerow(r)
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    tmp.write_text(buf.getvalue())
-    os.replace(tmp, path)
+    write_text_atomic(path, buf.getvalue())
 
 
 def read_csv(path: Path) -> list[dict]:
@@ -146,7 +145,6 @@ def _run_job(job: Job, env_cfg: CartPoleConfig, agent_cfg: AgentConfig, cfg: Abl
 def run_study(env_cfg: CartPoleConfig, agent_cfg: AgentConfig, cfg: AblationConfig, seed: int, run_dir: Path,
               log=print) -> dict:
     """Train every setting, write the artifacts into `run_dir`, return the summary (also in summary.json)."""
-    from leaper.io import write_json_atomic
     from leaper.viz.ablation_viz import write_recording
 
     run_dir = Path(run_dir)
@@ -160,8 +158,8 @@ def run_study(env_cfg: CartPoleConfig, agent_cfg: AgentConfig, cfg: AblationConf
     floor_rng = np.random.default_rng(cfg.optimal.seed + 1)
     pi_star_traj = rollout_optimal_policy(env, result, env.sample_start(floor_rng, cfg.eval_episodes))
     floor = {"kl": reference.divergence(pi_star_traj, floor_rng), "success_rate": float(env.in_goal(pi_star_traj[:, -1]).mean())}
-    np.savez(run_dir / ".optimal.npz", trajectories=optimal.trajectories, X=result.X, U=result.U, K=result.K)
-    os.replace(run_dir / ".optimal.npz", run_dir / "optimal.npz")
+    with atomic_path(run_dir / "optimal.npz") as tmp:
+        np.savez(tmp, trajectories=optimal.trajectories, X=result.X, U=result.U, K=result.K)
     log(f"ablate: pi* from iLQR ({result.reason}, {result.iterations} iterations, {result.seconds:.1f} s): "
         f"success {optimal.success_rate:.0%} from S; O = {len(optimal.states)} states; KL(pi* || O) = {floor['kl']:.3f}")
 
@@ -210,7 +208,6 @@ def run_study(env_cfg: CartPoleConfig, agent_cfg: AgentConfig, cfg: AblationConf
 
 def collect(folder: Path, run_dir: Path, log=print) -> dict:
     """Merge the ablation.csv files of a multirun's jobs under `folder` and draw the figures into `run_dir`."""
-    from leaper.io import write_json_atomic
     from leaper.viz.ablation_viz import write_recording
 
     folder = Path(folder)

@@ -8,13 +8,11 @@ rate from S; the `on_eval` callback adds KL(rho_pi || O) from its own rollouts f
 
 from __future__ import annotations
 
-import dataclasses
-
 import numpy as np
 
 from leaper.ablation.config import AblationConfig
 from leaper.ablation.distributions import OptimalStates
-from leaper.ablation.evaluation import KLReference, rollout_policy
+from leaper.ablation.evaluation import KLReference, evaluate
 from leaper.envs.cartpole import CartPoleConfig, CartPoleEnv
 from leaper.learning.config import AgentConfig, TrainConfig
 from leaper.learning.reset import OPTIMAL, START, UNIFORM, ResetDistribution
@@ -29,8 +27,8 @@ class KLCallback:
 
     def on_eval(self, episodes: int, policy) -> dict:
         act = lambda obs: policy.act(obs["observation"], obs["desired_goal"])  # noqa: E731
-        traj, success = rollout_policy(act, self.env_cfg, self.rng, self.episodes)
-        return {"kl": self.reference.divergence(traj, self.rng), "kl_success_rate": float(success.mean())}
+        point = evaluate(act, self.env_cfg, self.reference, self.rng, self.episodes)
+        return {"kl": point["kl"], "kl_success_rate": point["success_rate"]}
 
 
 def reset_mixture(env: CartPoleEnv, optimal: OptimalStates, weights: dict[str, float]) -> ResetDistribution:
@@ -41,12 +39,10 @@ def reset_mixture(env: CartPoleEnv, optimal: OptimalStates, weights: dict[str, f
 
 def train_config(cfg: AblationConfig) -> TrainConfig:
     """The trainer's config for one curve: the study's budget, no checkpoints, evaluation on S."""
-    values = {"episodes": cfg.episodes, "num_envs": cfg.num_envs, "eval_every": cfg.eval_every,
-              "eval_episodes": cfg.eval_episodes, "final_eval_episodes": cfg.eval_episodes,
-              "checkpoint_every": cfg.episodes + 1, "updates_per_cycle": cfg.updates_per_cycle,
-              "record_rollouts": 0, "torch_threads": 1, "export_onnx": False}
-    names = {f.name for f in dataclasses.fields(TrainConfig)}
-    return TrainConfig(**{k: v for k, v in values.items() if k in names})
+    return TrainConfig(episodes=cfg.episodes, num_envs=cfg.num_envs, eval_every=cfg.eval_every,
+                       eval_episodes=cfg.eval_episodes, final_eval_episodes=cfg.eval_episodes,
+                       checkpoint_every=cfg.episodes + 1, updates_per_cycle=cfg.updates_per_cycle,
+                       record_rollouts=0, torch_threads=1, export_onnx=False)
 
 
 def train_mixture(weights: dict[str, float], seed: int, env_cfg: CartPoleConfig, agent_cfg: AgentConfig,

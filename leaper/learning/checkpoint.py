@@ -9,7 +9,6 @@ checked on load, and every problem is an `ArtifactError` with one line.
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 from typing import Any
 
@@ -17,6 +16,7 @@ import torch
 from tensordict import TensorDict
 
 from leaper.errors import ArtifactError
+from leaper.io import atomic_path
 
 FORMAT = "leaper-ddpg-her/1"
 
@@ -24,9 +24,8 @@ FORMAT = "leaper-ddpg-her/1"
 def write_checkpoint(path: Path, state: dict[str, Any]) -> Path:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")
-    torch.save({"format": FORMAT, **state}, tmp)
-    os.replace(tmp, path)
+    with atomic_path(path) as tmp:
+        torch.save({"format": FORMAT, **state}, tmp)
     return path
 
 

@@ -15,6 +15,7 @@ import torch
 from torch import nn
 
 from leaper.errors import ArtifactError
+from leaper.io import atomic_path
 from leaper.learning.ddpg import GoalActor
 from leaper.learning.normaliser import RunningNormaliser
 
@@ -98,15 +99,14 @@ def export_onnx(policy: Policy, path: str | Path) -> Path:
     path = Path(path)
     obs = torch.zeros(1, policy.obs_dim)
     goal = torch.zeros(1, policy.goal_dim)
-    tmp = path.with_name(f".{path.name}.tmp")
-    torch.onnx.export(
-        policy.net,
-        (obs, goal),
-        str(tmp),
-        input_names=["observation", "desired_goal"],
-        output_names=["action"],
-        dynamic_axes={"observation": {0: "batch"}, "desired_goal": {0: "batch"}, "action": {0: "batch"}},
-        dynamo=False,
-    )
-    tmp.replace(path)
+    with atomic_path(path) as tmp:
+        torch.onnx.export(
+            policy.net,
+            (obs, goal),
+            str(tmp),
+            input_names=["observation", "desired_goal"],
+            output_names=["action"],
+            dynamic_axes={"observation": {0: "batch"}, "desired_goal": {0: "batch"}, "action": {0: "batch"}},
+            dynamo=False,
+        )
     return path

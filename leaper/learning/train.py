@@ -18,6 +18,7 @@ import numpy as np
 import torch
 
 from leaper.errors import ArtifactError, LeaperError
+from leaper.io import atomic_path
 from leaper.planning.plan import Plan
 from leaper.scene import Scene
 from leaper.stats import wilson_interval
@@ -51,14 +52,12 @@ class MetricsCSV:
 
     def __init__(self, path: Path, history: list[dict]):
         self.path, self.fields = path, None
-        tmp = path.with_name(f".{path.name}.tmp")
-        with open(tmp, "w", newline="") as f:
+        with atomic_path(path) as tmp, open(tmp, "w", newline="") as f:
             if history:
                 self.fields = list(history[0])
                 w = csv.DictWriter(f, self.fields)
                 w.writeheader()
                 w.writerows(history)
-        tmp.replace(path)
 
     def on_metrics(self, row: dict) -> None:
         new = self.fields is None

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from leaper.ablation.mixtures import PANELS
-from leaper.viz.common import closed, open_recording
+from leaper.viz.common import closed, recording_file
 
 try:
     import rerun as rr
@@ -68,14 +68,8 @@ def log_curves(rec: "rr.RecordingStream", rows: list[dict]) -> int:
 def write_recording(path: Path, rows: list[dict], sources: dict | None, recording_id: str | None = None) -> Path:
     """Write `ablation.rrd` beside its final name and rename it into place (no half-written file that looks complete)."""
     path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp")
-    rec = open_recording(tmp, "leaper_ablate", recording_id=recording_id)
-    try:
+    with recording_file(path, "leaper_ablate", recording_id=recording_id) as rec:
         if sources is not None:
             log_state_sources(rec, **sources)
         log_curves(rec, rows)
-    finally:
-        rec.flush()
-        rec.disconnect()
-    tmp.replace(path)
     return path

@@ -10,11 +10,13 @@ from __future__ import annotations
 import json
 import os
 import uuid
+from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
+from typing import Any, Iterator
 
 import numpy as np
 
+from leaper.io import atomic_path
 from leaper.scene import BODIES, Scene
 
 try:
@@ -49,6 +51,19 @@ def open_recording(path: str | Path, app_id: str, recording_id: str | None = Non
     else:
         rec.save(str(path))
     return rec
+
+
+@contextmanager
+def recording_file(path: str | Path, app_id: str, recording_id: str | None = None) -> Iterator["rr.RecordingStream"]:
+    """A recording written beside `path` and renamed onto it when the block completes, so a crash
+    never leaves an .rrd that looks complete (plan.rrd, eval.rrd, ablation.rrd)."""
+    with atomic_path(path) as tmp:
+        rec = open_recording(tmp, app_id, recording_id=recording_id)
+        try:
+            yield rec
+        finally:
+            rec.flush()
+            rec.disconnect()
 
 
 def closed(poly: np.ndarray) -> np.ndarray:

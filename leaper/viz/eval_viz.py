@@ -8,14 +8,13 @@ first episodes' bodies animated on the `step` timeline (`eval/episode_<i>/bodies
 
 from __future__ import annotations
 
-import os
 from pathlib import Path
 
 import numpy as np
 import rerun as rr
 
 from leaper.scene import TARGET, Scene
-from leaper.viz.common import McapTrajectoryWriter, log_bodies, log_scene, open_recording
+from leaper.viz.common import McapTrajectoryWriter, log_bodies, log_scene, recording_file
 
 SUCCESS, FAILURE, PLAN = (40, 170, 60), (215, 50, 40), (20, 20, 20)
 ANIMATED = 3  # episodes whose bodies are animated step by step (the rest: target paths only)
@@ -24,24 +23,20 @@ ANIMATED = 3  # episodes whose bodies are animated step by step (the rest: targe
 def write_eval_recording(path: Path, scene: Scene, result, plan=None, episodes: int | None = None, recording_id: str | None = None) -> Path:
     n = result.episodes if episodes is None else min(episodes, result.episodes)
     path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp{os.getpid()}")  # renamed when complete: no half-written eval.rrd
-    rec = open_recording(tmp, "leaper_eval", recording_id=recording_id)
-    log_scene(rec, scene)
-    if plan is not None:
-        rec.log("plan/target", rr.LineStrips2D([plan.states[:, TARGET, :2]], colors=[PLAN], radii=0.003), static=True)
-    for ep in result.per_episode[:n]:
-        kind = "success" if ep.success else "failure"
-        path_xy = result.states[ep.episode, :, TARGET, :2]
-        rec.log(f"eval/targets/{kind}/{ep.episode}",
-                rr.LineStrips2D([path_xy], colors=[SUCCESS if ep.success else FAILURE], radii=0.0015), static=True)
-    for ep in result.per_episode[: min(n, ANIMATED)]:
-        for t, state in enumerate(result.states[ep.episode]):
-            rec.set_time("step", sequence=t)
-            log_bodies(rec, scene, state, entity=f"eval/episode_{ep.episode}/bodies")
-    rec.log("metrics/eval/success_rate", rr.Scalars(result.success_rate), static=True)
-    rec.flush()
-    rec.disconnect()
-    os.replace(tmp, path)
+    with recording_file(path, "leaper_eval", recording_id=recording_id) as rec:
+        log_scene(rec, scene)
+        if plan is not None:
+            rec.log("plan/target", rr.LineStrips2D([plan.states[:, TARGET, :2]], colors=[PLAN], radii=0.003), static=True)
+        for ep in result.per_episode[:n]:
+            kind = "success" if ep.success else "failure"
+            path_xy = result.states[ep.episode, :, TARGET, :2]
+            rec.log(f"eval/targets/{kind}/{ep.episode}",
+                    rr.LineStrips2D([path_xy], colors=[SUCCESS if ep.success else FAILURE], radii=0.0015), static=True)
+        for ep in result.per_episode[: min(n, ANIMATED)]:
+            for t, state in enumerate(result.states[ep.episode]):
+                rec.set_time("step", sequence=t)
+                log_bodies(rec, scene, state, entity=f"eval/episode_{ep.episode}/bodies")
+        rec.log("metrics/eval/success_rate", rr.Scalars(result.success_rate), static=True)
     return path
 
 
