@@ -33,25 +33,15 @@ class CartPoleILQRDynamics:
     def step(self, x: np.ndarray, u: np.ndarray, t: int) -> np.ndarray:
         return self.f(x, u)
 
-    def _step_unclipped(self, x: np.ndarray, u: np.ndarray) -> np.ndarray:
-        # The same RK4 as CartPoleDynamics.__call__, without np.clip (undefined on complex numbers);
-        # iLQR only linearises at controls it has already clipped into the bounds.
-        s, force, h = x, u[..., 0], self.f.dt / self.f.substeps
-        for _ in range(self.f.substeps):
-            k1 = self.f.derivative(s, force)
-            k2 = self.f.derivative(s + 0.5 * h * k1, force)
-            k3 = self.f.derivative(s + 0.5 * h * k2, force)
-            k4 = self.f.derivative(s + h * k3, force)
-            s = s + (h / 6.0) * (k1 + 2 * k2 + 2 * k3 + k4)
-        return s
-
     def linearize(self, x: np.ndarray, u: np.ndarray, t: int) -> tuple[np.ndarray, np.ndarray]:
         """Exact Jacobians (A, B) by complex steps: all 4 + 1 perturbations in one batched call."""
         n, m = len(x), len(u)
         eye = np.eye(n + m) * (1j * _COMPLEX_STEP)
         xs = np.asarray(x, dtype=np.complex128) + eye[:, :n]
         us = np.asarray(u, dtype=np.complex128) + eye[:, n:]
-        jac = (self._step_unclipped(xs, us).imag / _COMPLEX_STEP).T  # [n, n + m]
+        # Unclipped: np.clip is undefined on complex numbers, and iLQR only linearises at controls
+        # it has already clipped into the bounds.
+        jac = (self.f.integrate(xs, us[..., 0]).imag / _COMPLEX_STEP).T  # [n, n + m]
         return jac[:, :n], jac[:, n:]
 
 

@@ -97,8 +97,11 @@ class CartPoleDynamics:
         return np.stack([x_dot, x_acc, th_dot, th_acc], axis=-1)
 
     def __call__(self, s: np.ndarray, u: np.ndarray) -> np.ndarray:
-        s = np.asarray(s, dtype=np.float64)
         force = np.clip(np.asarray(u, dtype=np.float64)[..., 0], -self.force_max, self.force_max)
+        return self.integrate(np.asarray(s, dtype=np.float64), force)
+
+    def integrate(self, s: np.ndarray, force: np.ndarray) -> np.ndarray:
+        """One control step under a force already within its limits; any dtype (complex steps linearise it)."""
         h = self.dt / self.substeps
         for _ in range(self.substeps):  # RK4: Euler at 20 Hz visibly gains energy on a swinging pole
             k1 = self.derivative(s, force)
