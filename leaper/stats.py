@@ -1,9 +1,12 @@
-"""Small statistics shared by training and evaluation: the Wilson interval of a success rate."""
+"""Small statistics shared by training, evaluation and the reports: the Wilson interval of a success
+rate, and the Student-t interval of a mean across seeds."""
 
 from __future__ import annotations
 
 import math
 from statistics import NormalDist
+
+import numpy as np
 
 
 def wilson_interval(successes: int, trials: int, confidence: float = 0.90) -> tuple[float, float]:
@@ -27,3 +30,19 @@ def wilson_interval(successes: int, trials: int, confidence: float = 0.90) -> tu
     low = 0.0 if successes == 0 else max(0.0, centre - half)
     high = 1.0 if successes == trials else min(1.0, centre + half)
     return low, high
+
+
+def mean_ci(values, confidence: float = 0.90, axis: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Mean and Student-t interval of the mean across `axis` (seeds); one seed gives a zero-width band.
+
+    Not clipped: callers plotting a rate clip its band to [0, 1]; a KL has no such bound.
+    """
+    from scipy import stats
+
+    values = np.asarray(values, dtype=np.float64)
+    n = values.shape[axis]
+    mean = values.mean(axis=axis)
+    if n < 2:
+        return mean, mean.copy(), mean.copy()
+    half = stats.t.ppf(0.5 + confidence / 2, n - 1) * values.std(axis=axis, ddof=1) / np.sqrt(n)
+    return mean, mean - half, mean + half

@@ -13,19 +13,7 @@ import numpy as np
 
 from leaper.ablation.mixtures import PANELS, SYMBOL
 from leaper.io import atomic_path
-
-
-def mean_ci90(values: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Mean and 90 % t-interval of the mean over axis 0 (seeds); the interval collapses to the mean for one seed."""
-    from scipy import stats
-
-    v = np.asarray(values, dtype=np.float64)
-    mean = v.mean(axis=0)
-    n = v.shape[0]
-    if n < 2:
-        return mean, mean, mean
-    half = stats.t.ppf(0.95, n - 1) * v.std(axis=0, ddof=1) / np.sqrt(n)
-    return mean, mean - half, mean + half
+from leaper.stats import mean_ci
 
 
 def curves(rows: list[dict], panel: str, ratio: float, key: str) -> tuple[np.ndarray, np.ndarray]:
@@ -63,7 +51,7 @@ def plot_panel(rows: list[dict], panel: str, stem: Path) -> list[Path]:
             if len(ep) == 0:
                 continue
             n_seeds = max(n_seeds, values.shape[0])
-            mean, lo, hi = mean_ci90(values)
+            mean, lo, hi = mean_ci(values)
             ax.plot(ep, mean, color=colour, label=label if key == "kl" else None)
             if values.shape[0] > 1:
                 ax.fill_between(ep, lo, hi, color=colour, alpha=0.2, linewidth=0)

@@ -16,10 +16,9 @@ from collections import defaultdict
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy import stats
 
 from leaper.analysis.runs import Run
-from leaper.stats import wilson_interval
+from leaper.stats import mean_ci, wilson_interval
 
 
 @dataclass
@@ -31,17 +30,6 @@ class Curve:
     low: np.ndarray
     high: np.ndarray
     seeds: int
-
-
-def mean_ci(values: np.ndarray, confidence: float = 0.90, axis: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Mean and Student-t interval across `axis` (a single seed gives a zero-width band)."""
-    values = np.asarray(values, dtype=float)
-    n = values.shape[axis]
-    mean = values.mean(axis=axis)
-    if n < 2:
-        return mean, mean.copy(), mean.copy()
-    half = stats.t.ppf(0.5 + confidence / 2, n - 1) * values.std(axis=axis, ddof=1) / np.sqrt(n)
-    return mean, np.clip(mean - half, 0, 1), np.clip(mean + half, 0, 1)
 
 
 def learning_curves(train_runs: list[Run]) -> list[Curve]:
