@@ -22,6 +22,9 @@ def work(cfg: PlanCommand, run_dir):
         tree_max=cfg.rerun_tree_max,
         cache_dir=cfg.cache_dir,
     )
+    if cfg.planner.attempts > 1:
+        steps = ", ".join("unsolved" if n is None else str(n) for n in stats.attempt_steps)
+        print(f"plan: {cfg.planner.attempts} attempts, steps {steps}: kept search seed {stats.search_seed}")
     print(
         f"plan: solved {scene.name} ({cfg.planner.contact}, {cfg.planner.algorithm}) in {stats.planning_time_s:.2f} s, "
         f"{len(plan)} steps, goal distance {plan.meta['goal_distance_m']:.3f} m -> {run_dir}/plan.npz"

@@ -25,7 +25,7 @@ _hydra_main = hydra_command("train", TrainCommand, work)
 def main(argv: list[str]) -> None:
     try:
         _hydra_main(argv)
-    except KeyboardInterrupt:
-        # Ctrl-C: the job has saved checkpoints/last.pt, marked run.json interrupted and said how to
-        # resume; exit with the shell's interrupt status and no traceback.
-        sys.exit(130)
+    except KeyboardInterrupt as exc:
+        # Ctrl-C or SIGTERM: the job has saved checkpoints/last.pt, marked run.json interrupted and
+        # said how to resume; exit with the shell's status for that signal (130, 143), no traceback.
+        sys.exit(128 + getattr(exc, "signum", 2))

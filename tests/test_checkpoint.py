@@ -127,20 +127,31 @@ def plan_file(tmp_path_factory, scene1):
     return npz
 
 
-def test_sigkilled_run_resumes_to_the_uninterrupted_result(tmp_path, plan_file):
-    full_dir, killed_dir = tmp_path / "full", tmp_path / "killed"
-    code, out, err = leaper_train(full_dir, plan_file)
+@pytest.fixture(scope="module")
+def full_dir(tmp_path_factory, plan_file):
+    """An uninterrupted tiny run: what every interrupted and resumed run must reproduce."""
+    run_dir = tmp_path_factory.mktemp("full") / "run"
+    code, out, err = leaper_train(run_dir, plan_file)
     assert code == 0, err
-    check_run_folder(full_dir, out)
+    check_run_folder(run_dir, out)
+    return run_dir
 
-    proc = leaper_train(killed_dir, plan_file, wait=False)
-    last = killed_dir / "checkpoints" / "last.pt"
+
+def signal_after_first_checkpoint(run_dir: Path, plan: Path, signum: int):
+    proc = leaper_train(run_dir, plan, wait=False)
+    last = run_dir / "checkpoints" / "last.pt"
     deadline = time.time() + 200
     while not last.exists() and proc.poll() is None and time.time() < deadline:
         time.sleep(0.02)
-    proc.send_signal(signal.SIGKILL)
-    proc.communicate()
-    assert not (killed_dir / "eval.json").exists(), "the run finished before it could be killed"
+    proc.send_signal(signum)
+    _, err = proc.communicate()
+    assert not (run_dir / "eval.json").exists(), "the run finished before the signal came"
+    return proc.returncode, err
+
+
+def test_sigkilled_run_resumes_to_the_uninterrupted_result(tmp_path, plan_file, full_dir):
+    killed_dir = tmp_path / "killed"
+    signal_after_first_checkpoint(killed_dir, plan_file, signal.SIGKILL)
 
     code, out, err = leaper_train(killed_dir, plan_file, "train.resume=true")
     assert code == 0, err
@@ -150,6 +161,23 @@ def test_sigkilled_run_resumes_to_the_uninterrupted_result(tmp_path, plan_file):
     b = read_checkpoint(full_dir / "checkpoints" / "final.pt")
     assert all(torch.equal(a["agent"]["loss"][k], b["agent"]["loss"][k]) for k in b["agent"]["loss"])
     assert a["counters"]["episodes"] == b["counters"]["episodes"] == 12
+
+
+@pytest.mark.parametrize("signum", [signal.SIGINT, signal.SIGTERM])
+def test_ctrl_c_and_sigterm_save_mark_interrupted_and_resume_to_the_uninterrupted_result(tmp_path, plan_file, full_dir, signum):
+    import json
+
+    run_dir = tmp_path / "stopped"
+    code, err = signal_after_first_checkpoint(run_dir, plan_file, signum)
+    assert code == 128 + signum, err
+    name = signal.Signals(signum).name
+    assert f"interrupted ({name}) at" in err and "train.resume=true" in err and "Traceback" not in err
+    assert json.loads((run_dir / "run.json").read_text())["status"] == "interrupted"
+    saved = read_checkpoint(run_dir / "checkpoints" / "last.pt")["counters"]["episodes"]
+    assert [int(r["episodes"]) for r in rows(run_dir)][-1] <= saved < 12  # the rows so far, none beyond the checkpoint
+    code, out, err = leaper_train(run_dir, plan_file, "train.resume=true")
+    assert code == 0, err
+    assert rows(run_dir) == rows(full_dir)
 
 
 def tiny_command(run_dir: Path, plan: Path, *extra: str):

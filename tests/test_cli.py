@@ -44,6 +44,7 @@ def test_command_help_shows_its_config_groups(tmp_path, cmd):
         (["train", "train.episodes=many"], "train.episodes"),
         (["plan", "planner.contact=sticky"], "planner.contact='sticky': must be one of quasistatic, weld, dynamic"),
         (["plan", "planner.time_limit=0"], "planner.time_limit=0.0: must be > 0"),
+        (["train", "planner.attempts=0"], "planner.attempts=0: must be >= 1"),
         (["eval", "controller=mpc"], "controller=mpc: unknown option"),
         (["train", "-m", "reset.alpha=0,0.5,3"], "reset.alpha=3.0"),
         (["train", "seed=[1,2"], "bad override syntax"),

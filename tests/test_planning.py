@@ -9,6 +9,7 @@ import pytest
 from leaper.errors import PlanningFailed
 from leaper.planning import PlannerConfig, get_plan, plan_scene, replay
 from leaper.planning.cache import cache_folder
+from leaper.planning.pcrrt import attempt_seeds
 from tests.conftest import load_scene
 
 # (env, contact, algorithm, seed): seeds whose search takes ~0.1-1 CPU-s here. RRT is the
@@ -62,6 +63,20 @@ def test_same_seed_same_plan_in_fresh_processes(scenes):
     np.testing.assert_array_equal(a.states, b.states)
     np.testing.assert_array_equal(a.controls, b.controls)
     assert a.meta["content_hash"] == b.meta["content_hash"] != c.meta["content_hash"]
+
+
+def test_attempts_keep_the_shortest_of_the_searches_and_attempt_one_is_the_seed_itself(scenes):
+    scene, cfg = scenes["env1"], PlannerConfig(contact="weld", time_limit=LIMIT)
+    seeds = attempt_seeds(0, 3)
+    assert seeds[0] == 0 and len(set(seeds)) == 3 and all(0 <= s < 2**31 for s in seeds)
+    singles = [plan_scene(scene, cfg, s)[0] for s in seeds]
+    best, stats = plan_scene(scene, replace(cfg, attempts=3), 0)
+    assert stats.attempt_steps == [len(p) for p in singles]
+    shortest = min(range(3), key=lambda k: (len(singles[k]), k))
+    assert stats.search_seed == seeds[shortest] and best.meta["search_seed"] == seeds[shortest]
+    np.testing.assert_array_equal(best.states, singles[shortest].states)
+    assert len(best) == min(stats.attempt_steps) and scene.in_goal(replay(scene, best, "weld")[-1])
+    assert best.meta["seed"] == 0 and best.meta["steps"] == len(best)
 
 
 def test_no_plan_within_the_limit_raises_with_the_best_distance(scenes):

@@ -12,3 +12,4 @@ cell_target: 0.04          # kpiece/syclop: grid cell size (m) of the projection
 cell_hand: 0.08            # kpiece: grid cell size (m) of the projection on the hand's x, y
 syclop_grid: 10            # syclop_*: cells per side of the target-xy decomposition of the table
 progress_period: 1.0       # seconds between progress lines (elapsed, tree size, best goal distance)
+attempts: 1                # independent searches (seeds derived from seed); the plan with the fewest steps is kept (README "Planning")

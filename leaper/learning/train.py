@@ -24,6 +24,15 @@ from leaper.scene import Scene
 from leaper.stats import wilson_interval
 
 CHECKPOINTS = "checkpoints"
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+
+class Interrupted(KeyboardInterrupt):
+    """A training stopped by a signal after saving its checkpoint; the CLI exits with 128 + signum."""
+
+    def __init__(self, signum: int):
+        super().__init__(signal.Signals(signum).name)
+        self.signum = int(signum)
 
 
 def resolve_plan(cfg, scene: Scene) -> Plan:
@@ -124,21 +133,24 @@ def train(cfg, run_dir: Path) -> dict:
     bar = ProgressBar(cfg.train.episodes, trainer.counters["episodes"]) if cfg.progress else None
     callbacks += [bar] if bar is not None else []
     trainer.callbacks = callbacks
-    stop = {"flag": False}
-    previous = signal.signal(signal.SIGINT, lambda *_: stop.update(flag=True))  # finish the cycle, save, exit
+    # Ctrl-C, and SIGTERM (`kill`, Slurm's preemption and time limit, a launcher shutting down):
+    # finish the cycle, save checkpoints/last.pt, exit with 128 + the signal's number.
+    stop = {"signal": None}
+    previous = {s: signal.signal(s, lambda signum, _frame: stop.update(signal=signum)) for s in STOP_SIGNALS}
     try:
-        trainer.train(cfg.train.episodes, should_stop=lambda: stop["flag"])
+        trainer.train(cfg.train.episodes, should_stop=lambda: stop["signal"] is not None)
     finally:
-        signal.signal(signal.SIGINT, previous)
+        for s, handler in previous.items():
+            signal.signal(s, handler)
         if bar is not None:
             bar.close()
-    if stop["flag"]:
+    if stop["signal"] is not None:
         trainer.save(trainer.checkpoint_path)
         if recording is not None:
             recording.close()
-        print(f"leaper train: interrupted at {trainer.counters['episodes']} episodes; saved {trainer.checkpoint_path}; "
-              f"continue with train.resume=true hydra.run.dir={run_dir}", file=sys.stderr)
-        raise KeyboardInterrupt
+        print(f"leaper train: interrupted ({signal.Signals(stop['signal']).name}) at {trainer.counters['episodes']} episodes; "
+              f"saved {trainer.checkpoint_path}; continue with train.resume=true hydra.run.dir={run_dir}", file=sys.stderr)
+        raise Interrupted(stop["signal"])
     # Checkpoints before the final evaluation, whose draws would otherwise shift a resumed run's RNG.
     final = trainer.save(run_dir / CHECKPOINTS / "final.pt")
     trainer.save(trainer.checkpoint_path)

@@ -25,6 +25,7 @@ class PlannerConfig:
     cell_hand: float = 0.08
     syclop_grid: int = 10
     progress_period: float = 1.0
+    attempts: int = 1
 
     def validate(self) -> "PlannerConfig":
         if self.contact not in CONTACT_MODELS:
@@ -49,4 +50,6 @@ class PlannerConfig:
             raise ConfigError(f"planner.syclop_grid={self.syclop_grid}: must be >= 1 cells per side")
         if not self.progress_period > 0:
             raise ConfigError(f"planner.progress_period={self.progress_period}: must be > 0 seconds")
+        if self.attempts < 1:
+            raise ConfigError(f"planner.attempts={self.attempts}: must be >= 1 searches (the shortest solved plan is kept)")
         return self

@@ -47,6 +47,14 @@ class PlannerStats:
     contact: str
     seed: int
     tree_edges: np.ndarray = field(default_factory=lambda: np.zeros((0, 2, 12)), repr=False)
+    search_seed: int = 0  # the seed of the search whose plan was kept (= seed when planner.attempts = 1)
+    attempt_steps: list = field(default_factory=list)  # steps of each attempt's plan, None if unsolved
+
+
+def attempt_seeds(seed: int, attempts: int) -> list[int]:
+    """OMPL seeds of planner.attempts searches: the first is `seed` itself, so attempts=1 is the
+    plain search; the others come from numpy's SeedSequence([seed, i]), < 2**31 for OMPL."""
+    return [int(seed)] + [int(np.random.SeedSequence([int(seed), i]).generate_state(1)[0] >> 1) for i in range(1, attempts)]
 
 
 def plan_scene(
@@ -60,24 +68,35 @@ def plan_scene(
     """
     cfg = planner_cfg.validate()
     t0 = time.perf_counter()
-    result = _search_in_child(scene, cfg, seed, progress, tree_max)
+    # planner.attempts: RRT's first solution is one random path, and its length varies a lot with the
+    # seed (Env 2, seeds 0-2: 237, 53, 104 steps); with attempts > 1 the plan with the fewest steps
+    # is kept. Times and propagations below are totals over the attempts: the cost of this plan.
+    results = []
+    for s in attempt_seeds(seed, cfg.attempts):
+        results.append((s, _search_in_child(scene, cfg, s, progress, tree_max)))
+    solved = [(int(np.sum(r.steps)), k) for k, (_, r) in enumerate(results) if r.solved]
+    chosen = min(solved)[1] if solved else min(range(len(results)), key=lambda k: results[k][1].best_goal_distance_m)
+    search_seed, result = results[chosen]
     stats = PlannerStats(
         solved=result.solved,
-        planning_time_s=result.planning_time_s,
+        planning_time_s=sum(r.planning_time_s for _, r in results),
         wall_s=time.perf_counter() - t0,
-        cpu_s=result.cpu_s,
-        propagations=result.propagations,
-        simulated=result.simulated,
+        cpu_s=sum(r.cpu_s for _, r in results),
+        propagations=sum(r.propagations for _, r in results),
+        simulated=sum(r.simulated for _, r in results),
         tree_size=result.tree_size,
         best_goal_distance_m=result.best_goal_distance_m,
         algorithm=cfg.algorithm,
         contact=cfg.contact,
         seed=int(seed),
         tree_edges=result.tree_edges,
+        search_seed=int(search_seed),
+        attempt_steps=[int(np.sum(r.steps)) if r.solved else None for _, r in results],
     )
     if not result.solved:
+        tries = f"{cfg.attempts} searches of " if cfg.attempts > 1 else ""
         raise PlanningFailed(
-            f"no plan for {scene.name} ({cfg.contact}, {cfg.algorithm}, seed {seed}) within planner.time_limit="
+            f"no plan for {scene.name} ({cfg.contact}, {cfg.algorithm}, seed {seed}) within {tries}planner.time_limit="
             f"{cfg.time_limit:g} s: best goal distance {result.best_goal_distance_m:.3f} m "
             f"(needs <= {cfg.goal_fraction * scene.goal_radius:.3f}); raise planner.time_limit or try planner.algorithm=kpiece"
         )
@@ -87,12 +106,14 @@ def plan_scene(
         contact=cfg.contact,
         seed=int(seed),
         solved=True,
-        planning_time_s=result.planning_time_s,
+        planning_time_s=stats.planning_time_s,
         wall_s=stats.wall_s,
-        cpu_s=result.cpu_s,
+        cpu_s=stats.cpu_s,
         goal_distance_m=float(scene.goal_distance(plan.states[-1])),
-        propagations=result.propagations,
+        propagations=stats.propagations,
         tree_size=result.tree_size,
+        search_seed=stats.search_seed,
+        attempt_steps=stats.attempt_steps,
         algorithm=cfg.algorithm,
         substeps=cfg.substeps,
         control_dt=scene.control_dt,
