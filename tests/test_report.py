@@ -67,6 +67,30 @@ def test_runs_are_classified_from_their_config(sweep):
     assert len(killed) == 1 and "status running" in killed[0].problems and "missing eval.json" in killed[0].problems
 
 
+def test_runs_of_different_settings_are_labelled_apart_and_never_averaged(tmp_path):
+    def train_run(name, alpha, seed, plan=None, **agent):
+        cfg = {"env": {"name": "env2"}, "reset": {"alpha": alpha, "plan": plan}, "seed": seed,
+               "planner": {"contact": "quasistatic", "attempts": 12 if alpha == 0 else 1},  # HER plans nothing: ignored
+               "train": {"episodes": 200 + seed, "torch_threads": seed + 1}, "agent": {"action_l2": 1.0, "batch_size": 256, **agent}}
+        files = {"metrics.csv": metrics_csv([0.1 * seed, 0.2]), "eval.json": eval_json("env2", "policy", 0.2)}
+        if plan:
+            files["plan.json"] = json.dumps({"steps": 53})
+        make_run(tmp_path / name, "train", cfg, files)
+
+    train_run("a", 0.5, 0)
+    train_run("b", 0.5, 1)  # another seed, budget and thread count: the same method
+    train_run("c", 0.5, 0, plan="/plans/x/plan.npz", action_l2=0.05)
+    train_run("d", 0.0, 0, action_l2=0.05)
+    make_run(tmp_path / "e", "train", {"env": {"name": "env2"}, "reset": {"alpha": 0.5, "plan": None}, "seed": 2},  # an older run's config
+             {"metrics.csv": metrics_csv([0.0, 0.1]), "eval.json": eval_json("env2", "policy", 0.1)})
+    methods = {r.path.name: r.method for r in find_runs([tmp_path])}
+    assert methods == {"a": "QS LeaPER [agent.action_l2=1.0, reset.plan=planner]", "b": "QS LeaPER [agent.action_l2=1.0, reset.plan=planner]",
+                       "c": "QS LeaPER [agent.action_l2=0.05, reset.plan=53 steps]", "d": "HER [agent.action_l2=0.05]",
+                       "e": "QS LeaPER [reset.plan=planner]"}
+    curves = {c.method: c.seeds for c in agg.learning_curves(find_runs([tmp_path]))}
+    assert curves["QS LeaPER [agent.action_l2=1.0, reset.plan=planner]"] == 2 and len(curves) == 4
+
+
 def test_aggregates(sweep):
     train = [r for r in find_runs([sweep]) if r.command == "train" and r.ok]
     curves = {c.method: c for c in agg.learning_curves(train)}

@@ -24,7 +24,8 @@ PAPER_TABLE = {"env1": (0.00, 0.78, 1.00), "env2": (0.06, 0.08, 0.92), "env3": (
 
 
 def _order(method: str) -> tuple[int, str]:
-    return (METHOD_ORDER.index(method) if method in METHOD_ORDER else len(METHOD_ORDER), method)
+    base = method.split(" [")[0]  # a variant ("QS LeaPER [agent.action_l2=0.05]") sorts with its method
+    return (METHOD_ORDER.index(base) if base in METHOD_ORDER else len(METHOD_ORDER), method)
 
 
 def _save(fig, out: Path, name: str) -> list[str]:

@@ -4,6 +4,9 @@ A run folder is any folder with Hydra's `.hydra/config.yaml`; `run.json` (writte
 command) says which command made it and whether it completed. Each run is classified from its
 saved config: a `train` run's method is HER (reset.alpha = 0) or "<contact> LeaPER" (the contact
 model of the plan it reset from, read from the plan's metadata when the plan was given by path).
+Train runs of one env whose settings differ in anything but seeds, budgets, evaluation protocol
+and bookkeeping (`INERT_KEYS`) get those settings in their method's name, e.g.
+"QS LeaPER [agent.action_l2=0.05]": a report never averages runs of different settings together.
 Runs that did not complete, or lack an artifact their command always writes, are kept as
 `problems` so a report lists them instead of dropping them or counting them as failures.
 """
@@ -27,6 +30,13 @@ REQUIRED = {
     "ablate": ("ablation.csv",),
 }
 CONTACT_LABEL = {"quasistatic": "QS", "weld": "Weld", "dynamic": "Dynamic"}
+# Keys that do not make a train run a different method (the settings table lists budgets and the
+# evaluation protocol). env.name groups runs already, the contact model is in the method's name; HER runs ignore reset.plan/alpha and planner.*,
+# runs given reset.plan ignore planner.*. A key missing from a run's config (older runs) is ignored.
+INERT_KEYS = {"seed", "progress", "serve", "cache_dir", "env.name", "env.physics.threads", "planner.time_limit",
+              "planner.progress_period", "planner.contact"} | {f"train.{k}" for k in (
+                  "episodes", "eval_every", "eval_episodes", "eval_num_envs", "final_eval_episodes", "checkpoint_every",
+                  "record_rollouts", "torch_threads", "resume", "auto_resume", "resume_from", "export_onnx")}
 
 
 @dataclass
@@ -37,6 +47,7 @@ class Run:
     config: dict[str, Any]
     problems: list[str] = field(default_factory=list)
     info: dict[str, Any] = field(default_factory=dict)  # run.json: command, status, wall_s, ...
+    variant: str = ""  # settings that set this run apart from other train runs of its env (see label_variants)
 
     @property
     def wall_s(self) -> float | None:
@@ -70,10 +81,16 @@ class Run:
 
     @property
     def method(self) -> str:
-        """HER, QS LeaPER or Weld LeaPER (train runs); the controller (eval runs); the contact model (plan runs)."""
+        """HER, QS LeaPER or Weld LeaPER (train runs, with their variant); the controller (eval runs);
+        the contact model (plan runs)."""
         if self.command == "train":
-            reset = self.config.get("reset", {})
-            if float(reset.get("alpha", 0.0)) == 0.0:
+            return f"{self.base_method} [{self.variant}]" if self.variant else self.base_method
+        return self.base_method
+
+    @property
+    def base_method(self) -> str:
+        if self.command == "train":
+            if self.is_her:
                 return "HER"
             contact = self._plan_contact() or self.config.get("planner", {}).get("contact", "quasistatic")
             return f"{CONTACT_LABEL.get(contact, contact)} LeaPER"
@@ -82,6 +99,32 @@ class Run:
         if self.command == "plan":
             return str(self.config.get("planner", {}).get("contact", "?"))
         return self.command
+
+    @property
+    def is_her(self) -> bool:
+        return float(self.config.get("reset", {}).get("alpha", 0.0)) == 0.0
+
+    def settings(self) -> dict[str, str]:
+        """The train run's config as flat `key: value` strings, less what cannot make it a different method."""
+        flat = _flatten(self.config)
+        given_plan = flat.get("reset.plan")
+        out = {}
+        for key, value in flat.items():
+            if key in INERT_KEYS or key.startswith("hydra."):
+                continue
+            if (self.is_her and (key.startswith(("reset.", "planner.")))) or (given_plan and key.startswith("planner.")):
+                continue
+            out[key] = self._plan_label() if key == "reset.plan" else str(value)
+        return out
+
+    def _plan_label(self) -> str:
+        """reset.plan as a label: the plan's steps (from the plan.json the run keeps), or `planner`."""
+        if not self.config.get("reset", {}).get("plan"):
+            return "planner"
+        try:
+            return f"{json.loads((self.path / 'plan.json').read_text())['steps']} steps"
+        except (OSError, KeyError, json.JSONDecodeError):
+            return Path(str(self.config["reset"]["plan"])).parent.name or "given"
 
     def _plan_contact(self) -> str | None:
         plan = self.config.get("reset", {}).get("plan")
@@ -140,7 +183,32 @@ def find_runs(paths: list[str | Path]) -> list[Run]:
         for cfg in sorted(p.rglob(".hydra/config.yaml")) if p.is_dir() else []:
             folder = cfg.parent.parent.resolve()
             found.setdefault(folder, load_run(folder))
-    return sorted(found.values(), key=lambda r: natural_key(str(r.path)))
+    runs = sorted(found.values(), key=lambda r: natural_key(str(r.path)))
+    label_variants(runs)
+    return runs
+
+
+def _flatten(d: dict, prefix: str = "") -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for k, v in d.items():
+        if isinstance(v, dict):
+            out.update(_flatten(v, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = v
+    return out
+
+
+def label_variants(runs: list[Run]) -> None:
+    """Set each train run's `variant`: its values of the settings that differ between train runs of its env."""
+    by_env: dict[str, list[tuple[Run, dict[str, str]]]] = {}
+    for run in runs:
+        if run.command == "train":
+            by_env.setdefault(run.env, []).append((run, run.settings()))
+    for group in by_env.values():
+        keys = sorted({k for _, s in group for k in s})
+        varying = [k for k in keys if len({s[k] for _, s in group if k in s}) > 1]
+        for run, s in group:
+            run.variant = ", ".join(f"{k}={s[k]}" for k in varying if k in s)
 
 
 def natural_key(text: str) -> list:
