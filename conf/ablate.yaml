@@ -9,6 +9,7 @@ agent:                     # overrides of conf/agent/ddpg_her.yaml for a 5-d tas
   layers: 2                # hidden layers
   random_eps: 0.1          # random actions 10 % of the time (baselines: 30 %): a random 10 N push topples the pole
   noise_std: 0.1           # Gaussian exploration noise on the normalised force (baselines: 0.2), same reason
+  action_l2: 1.0           # baselines' value, with which the study was measured (the scenes' default is 0.05)
 ablate:
   panels: [b, c, d]        # b: Lambda^{O=0}_{U,S}, c: Lambda^{U=0}_{O,S}, d: Lambda^{S=0.5}_{O,U}
   ratios: [0.0, 0.25, 0.5, 1.0]  # r swept in each panel: the share of B (U in b, O in c and d)

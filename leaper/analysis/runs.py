@@ -31,8 +31,9 @@ REQUIRED = {
 }
 CONTACT_LABEL = {"quasistatic": "QS", "weld": "Weld", "dynamic": "Dynamic"}
 # Keys that do not make a train run a different method (the settings table lists budgets and the
-# evaluation protocol). env.name groups runs already, the contact model is in the method's name; HER runs ignore reset.plan/alpha and planner.*,
-# runs given reset.plan ignore planner.*. A key missing from a run's config (older runs) is ignored.
+# evaluation protocol). env.name groups runs already and the contact model is in the method's name.
+# HER runs ignore reset.* and planner.*, runs given reset.plan ignore planner.*, and a key missing
+# from a run's config (an older run) is ignored.
 INERT_KEYS = {"seed", "progress", "serve", "cache_dir", "env.name", "env.physics.threads", "planner.time_limit",
               "planner.progress_period", "planner.contact"} | {f"train.{k}" for k in (
                   "episodes", "eval_every", "eval_episodes", "eval_num_envs", "final_eval_episodes", "checkpoint_every",

@@ -1,9 +1,10 @@
 """The DDPG+HER agent: normalisers, actor, critic, their targets, optimisers and exploration.
 
 Hyperparameters follow the paper's appendix, which follows OpenAI baselines' HER: 3 x 256 ReLU
-networks, Adam, batch 256, polyak 0.95 applied once per cycle, gamma = 1 - 1/T, action L2 1.0,
-exploration = a uniformly random action with probability 0.3, else the policy's action plus
-Gaussian noise of std 0.2 (on normalised actions, clipped to [-1, 1]).
+networks, Adam, batch 256, polyak 0.95 applied once per cycle, gamma = 1 - 1/T, and exploration
+= a uniformly random action with probability 0.3, else the policy's action plus Gaussian noise of
+std 0.2 (on normalised actions, clipped to [-1, 1]). One departure: the action-L2 weight is 0.05,
+not baselines' 1.0, which makes the policy creep on scenes whose goals are ~1 m away (README).
 """
 
 from __future__ import annotations

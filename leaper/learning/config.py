@@ -41,7 +41,7 @@ class AgentConfig:
     batch_size: int = 256
     gamma: float | None = None  # None = 1 - 1/T (T = horizon)
     polyak: float = 0.95
-    action_l2: float = 1.0
+    action_l2: float = 0.05  # baselines: 1.0 (README "The action penalty")
     noise_std: float = 0.2
     random_eps: float = 0.3
     her_k: int = 4
