@@ -43,7 +43,9 @@ def plot_learning_curves(curves: list[agg.Curve], out: Path) -> list[str]:
     import matplotlib.pyplot as plt
 
     envs = sorted({c.env for c in curves})
-    fig, axes = plt.subplots(1, len(envs), figsize=(4.2 * len(envs), 3.4), squeeze=False)
+    # Each panel has its own methods (and variants), so each gets its own legend, below it.
+    entries = max(sum(c.env == env for c in curves) for env in envs)
+    fig, axes = plt.subplots(1, len(envs), figsize=(4.6 * len(envs), 3.4 + 0.2 * entries), squeeze=False)
     for ax, env in zip(axes[0], envs):
         for c in sorted((c for c in curves if c.env == env), key=lambda c: _order(c.method)):
             ax.plot(c.episodes, c.mean, label=f"{c.method} (n={c.seeds})")
@@ -52,8 +54,9 @@ def plot_learning_curves(curves: list[agg.Curve], out: Path) -> list[str]:
         ax.set_xlabel("training episodes")
         ax.set_ylim(-0.02, 1.02)
         ax.grid(alpha=0.3)
+        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.2), fontsize=7, frameon=False)
     axes[0][0].set_ylabel("success rate (mean, 90 % CI)")
-    axes[0][-1].legend(loc="lower right", fontsize=8)
+    fig.tight_layout()
     files = _save(fig, out, "learning_curves")
     plt.close(fig)
     return files
@@ -69,7 +72,7 @@ def plot_episodes_to_threshold(rows: list[agg.EpisodesToSuccess], out: Path, thr
     methods = sorted({r.method for r in rows}, key=_order)
     width = 0.8 / max(1, len(methods))
     labelled: dict[str, bool] = {}
-    fig, ax = plt.subplots(figsize=(1.8 + 1.6 * len(envs), 3.4))
+    fig, ax = plt.subplots(figsize=(1.8 + 1.6 * len(envs), 3.4 + 0.2 * len(methods)))
     for k, method in enumerate(methods):
         for i, env in enumerate(envs):
             r = next((r for r in rows if r.env == env and r.method == method), None)
@@ -88,7 +91,7 @@ def plot_episodes_to_threshold(rows: list[agg.EpisodesToSuccess], out: Path, thr
                 ax.errorbar(x, shown, yerr=[[shown - lo], [(hi if np.isfinite(hi) else r.budget) - shown]], color="k", capsize=3)
     ax.set_xticks(range(len(envs)), envs)
     ax.set_ylabel(f"episodes to {threshold:.0%} success\n(median, 20th-80th pct.; hatched: not reached)")
-    ax.legend(fontsize=8)
+    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.12), fontsize=7, frameon=False)  # below: never over a bar
     ax.grid(axis="y", alpha=0.3)
     files = _save(fig, out, f"episodes_to_{int(threshold * 100)}")
     plt.close(fig)
