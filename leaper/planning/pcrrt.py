@@ -71,11 +71,11 @@ def plan_scene(
     # planner.attempts: RRT's first solution is one random path, and its length varies a lot with the
     # seed (Env 2, seeds 0-2: 237, 53, 104 steps); with attempts > 1 the plan with the fewest steps
     # is kept. Times and propagations below are totals over the attempts: the cost of this plan.
-    results = []
-    for s in attempt_seeds(seed, cfg.attempts):
-        results.append((s, _search_in_child(scene, cfg, s, progress, tree_max)))
-    solved = [(int(np.sum(r.steps)), k) for k, (_, r) in enumerate(results) if r.solved]
-    chosen = min(solved)[1] if solved else min(range(len(results)), key=lambda k: results[k][1].best_goal_distance_m)
+    results = [(s, _search_in_child(scene, cfg, s, progress, tree_max)) for s in attempt_seeds(seed, cfg.attempts)]
+    attempt_steps = [int(np.sum(r.steps)) if r.solved else None for _, r in results]
+    solved = [k for k, n in enumerate(attempt_steps) if n is not None]  # min() keeps the first of equals
+    chosen = (min(solved, key=lambda k: attempt_steps[k]) if solved
+              else min(range(len(results)), key=lambda k: results[k][1].best_goal_distance_m))
     search_seed, result = results[chosen]
     stats = PlannerStats(
         solved=result.solved,
@@ -91,7 +91,7 @@ def plan_scene(
         seed=int(seed),
         tree_edges=result.tree_edges,
         search_seed=int(search_seed),
-        attempt_steps=[int(np.sum(r.steps)) if r.solved else None for _, r in results],
+        attempt_steps=attempt_steps,
     )
     if not result.solved:
         tries = f"{cfg.attempts} searches of " if cfg.attempts > 1 else ""
