@@ -24,6 +24,13 @@ from pathlib import Path
 RESULTS = Path(__file__).parent / "results"
 
 
+def learning_settings(cfg) -> dict:
+    """The settings that change what is learned per episode, recorded with every run so that runs
+    of different settings are never summarised together (sample_efficiency_summary.py)."""
+    return {"agent.action_l2": cfg.agent.action_l2, "train.num_envs": cfg.train.num_envs,
+            "train.updates_per_cycle": cfg.train.updates_per_cycle, "agent.batch_size": cfg.agent.batch_size}
+
+
 def one_run(env: str, alpha: float, seed: int, max_episodes: int, threshold: float, plan_source: str, overrides: list[str]) -> dict:
     import numpy as np
     import torch
@@ -58,6 +65,7 @@ def one_run(env: str, alpha: float, seed: int, max_episodes: int, threshold: flo
     resets = ResetDistribution.from_config(cfg.reset, start=train_env.sample_start, plan=plan_states)
     trainer = Trainer(train_env, eval_env, resets, cfg.agent, cfg.train, seed=seed, meta={"env": scene.name})
     reached = {"episodes": None}
+    settings = learning_settings(cfg)
 
     class StopAtThreshold:
         def on_metrics(self, row):
@@ -69,7 +77,7 @@ def one_run(env: str, alpha: float, seed: int, max_episodes: int, threshold: flo
     history = trainer.train(max_episodes, should_stop=lambda: reached["episodes"] is not None)
     return {"env": env, "alpha": alpha, "seed": seed, "episodes_to_threshold": reached["episodes"],
             "trained_episodes": trainer.counters["episodes"], "wall_s": round(time.time() - t0, 1),
-            "updates": trainer.counters["updates"], "plan": plan_info,
+            "updates": trainer.counters["updates"], "plan": plan_info, "settings": settings,
             "curve": [(r["episodes"], r["success_rate"]) for r in history]}
 
 

@@ -9,6 +9,8 @@ vs the machine's matmul rate.
   (TorchRL Collector over the MuJoCo env), updates/s while updating (HER sampling + update),
   seconds per 1000 episodes, and the projected wall time of a 5000-episode run with evaluation.
 
+- `plain_torch_updates_only_5000_episodes_s` (per schedule): a 5000-episode run's gradient updates
+  alone at the plain fp32 PyTorch rate, a floor on its wall time for this update on this machine.
 - `schedules`: the same real training with other envs x updates-per-cycle schedules (default 4x40,
   baselines' two-worker ratio of 10 updates per episode; the shipped default is 2x40, 20 per episode).
 
@@ -140,6 +142,11 @@ def main(argv=None) -> None:
                                                    (f"train.num_envs={envs}", f"train.updates_per_cycle={updates}"))
     result["ratio_training_vs_plain"] = result["training"]["updates_per_s_training"] / result["plain_torch_updates_per_s"]
     result["ratio_update_only_vs_plain"] = result["training"]["torchrl_update_only_per_s"] / result["plain_torch_updates_per_s"]
+    # What the schedule's gradient updates alone cost in a 5000-episode run at the plain fp32 PyTorch
+    # rate, before any simulation or evaluation: the 15-minute target (900 s) is out of reach below it.
+    for r in [result["training"], *result["schedules"].values()]:
+        per_episode = r["config"]["updates_per_cycle"] / r["config"]["num_envs"]
+        r["plain_torch_updates_only_5000_episodes_s"] = 5000 * per_episode / result["plain_torch_updates_per_s"]
     result["load_at_end"] = os.getloadavg()
     result["targets"] = {"ratio_vs_plain_min": 0.6, "projected_5000_episode_run_s_max": 900}
     args.out.parent.mkdir(parents=True, exist_ok=True)

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from leaper.analysis import aggregate as agg
-from leaper.analysis.runs import Run, display_path, find_runs, natural_key
+from leaper.analysis.runs import Run, base_of, display_path, find_runs, natural_key
 from leaper.errors import ArtifactError
 
 METHOD_ORDER = ["HER", "Weld LeaPER", "QS LeaPER", "Dynamic LeaPER"]
@@ -24,7 +24,7 @@ PAPER_TABLE = {"env1": (0.00, 0.78, 1.00), "env2": (0.06, 0.08, 0.92), "env3": (
 
 
 def _order(method: str) -> tuple[int, str]:
-    base = method.split(" [")[0]  # a variant ("QS LeaPER [agent.action_l2=0.05]") sorts with its method
+    base = base_of(method)  # a variant ("QS LeaPER [agent.action_l2=0.05]") sorts with its method
     return (METHOD_ORDER.index(base) if base in METHOD_ORDER else len(METHOD_ORDER), method)
 
 

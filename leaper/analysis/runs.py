@@ -40,6 +40,16 @@ INERT_KEYS = {"seed", "progress", "serve", "cache_dir", "env.name", "env.physics
                   "record_rollouts", "torch_threads", "resume", "auto_resume", "resume_from", "export_onnx")}
 
 
+def method_label(base: str, variant: str) -> str:
+    """A train run's method as reports show it: the base method, then its distinguishing settings."""
+    return f"{base} [{variant}]" if variant else base
+
+
+def base_of(method: str) -> str:
+    """The base method of a label made by `method_label` ("QS LeaPER [agent.action_l2=0.05]" -> "QS LeaPER")."""
+    return method.split(" [", 1)[0]
+
+
 @dataclass
 class Run:
     path: Path
@@ -85,7 +95,7 @@ class Run:
         """HER, QS LeaPER or Weld LeaPER (train runs, with their variant); the controller (eval runs);
         the contact model (plan runs)."""
         if self.command == "train":
-            return f"{self.base_method} [{self.variant}]" if self.variant else self.base_method
+            return method_label(self.base_method, self.variant)
         return self.base_method
 
     @property

@@ -1,0 +1,32 @@
+"""The sample-efficiency summary never pools runs of different learning settings."""
+
+import importlib.util
+import json
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _summary_module():
+    spec = importlib.util.spec_from_file_location("se_summary", ROOT / "benchmarks" / "sample_efficiency_summary.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def _file(path: Path, runs: list[dict]) -> None:
+    path.write_text(json.dumps({"benchmark": "sample_efficiency", "env": "env1", "threshold": 0.8, "max_episodes": 3000, "runs": runs}))
+
+
+def test_runs_of_different_settings_are_summarised_apart(tmp_path):
+    mod = _summary_module()
+    run = {"alpha": 0.5, "trained_episodes": 1000, "wall_s": 1.0, "curve": [(0, 0.0)]}
+    _file(tmp_path / "a.json", [{**run, "seed": 0, "episodes_to_threshold": 1000, "settings": {"agent.action_l2": 0.05}},
+                                {**run, "seed": 1, "episodes_to_threshold": 1200, "settings": {"agent.action_l2": 0.05}}])
+    _file(tmp_path / "b.json", [{**run, "seed": 0, "episodes_to_threshold": 1600}])  # an old file: no settings
+    _file(tmp_path / "c.json", [{**run, "seed": 0, "episodes_to_threshold": 1300, "settings": {"agent.action_l2": 1.0}}])
+    summary = mod.summarise(mod.load_runs("env1", tmp_path))
+    assert summary["alpha=0.5 [agent.action_l2=0.05]"]["episodes_to_threshold"] == [1000, 1200]
+    assert summary["alpha=0.5 [agent.action_l2=1.0]"]["episodes_to_threshold"] == [1300]
+    assert summary["alpha=0.5 [settings not recorded]"]["episodes_to_threshold"] == [1600]
+    assert len(summary) == 3
