@@ -9,6 +9,8 @@ vs the machine's matmul rate.
   (TorchRL Collector over the MuJoCo env), updates/s while updating (HER sampling + update),
   seconds per 1000 episodes, and the projected wall time of a 5000-episode run with evaluation.
 
+- `plain_torch_bf16_autocast_updates_per_s`: the same plain update under bf16 autocast (information
+  for whoever weighs mixed precision: `leaper train` is fp32, and bf16's effect on learning is untested).
 - `plain_torch_updates_only_5000_episodes_s` (per schedule): a 5000-episode run's gradient updates
   alone at the plain fp32 PyTorch rate, a floor on its wall time for this update on this machine.
 - `schedules`: the same real training with other envs x updates-per-cycle schedules (default 4x40,
@@ -42,7 +44,7 @@ def matmul_gflops(seconds: float = 2.0) -> float:
     return 2 * 1024**3 * n / (time.perf_counter() - t0) / 1e9
 
 
-def plain_torch_updates_per_s(seconds: float = 5.0, batch: int = 256) -> float:
+def plain_torch_updates_per_s(seconds: float = 5.0, batch: int = 256, bf16: bool = False) -> float:
     from leaper.learning.ddpg import GoalActor, GoalCritic
 
     actor, critic = GoalActor(16, 2, 3), GoalCritic(16, 2, 3)
@@ -54,15 +56,16 @@ def plain_torch_updates_per_s(seconds: float = 5.0, batch: int = 256) -> float:
     cparams = list(critic.parameters())
 
     def update():
-        with torch.no_grad():
-            y = (r + gamma * t_critic(o2, g, t_actor(o2, g))).clamp(-1 / (1 - gamma), 0)
-        lc = (critic(o, g, a) - y).pow(2).mean()
-        for p in cparams:
-            p.requires_grad_(False)
-        pi = actor(o, g)
-        la = -critic(o, g, pi).mean() + pi.pow(2).mean()
-        for p in cparams:
-            p.requires_grad_(True)
+        with torch.autocast("cpu", dtype=torch.bfloat16, enabled=bf16):
+            with torch.no_grad():
+                y = (r + gamma * t_critic(o2, g, t_actor(o2, g))).clamp(-1 / (1 - gamma), 0)
+            lc = (critic(o, g, a) - y).pow(2).mean()
+            for p in cparams:
+                p.requires_grad_(False)
+            pi = actor(o, g)
+            la = -critic(o, g, pi).mean() + pi.pow(2).mean()
+            for p in cparams:
+                p.requires_grad_(True)
         oa.zero_grad(set_to_none=True)
         oc.zero_grad(set_to_none=True)
         (lc + la).backward()
@@ -133,7 +136,9 @@ def main(argv=None) -> None:
     torch.set_num_threads(args.threads)
     load0 = os.getloadavg()
     result = {"benchmark": "train_throughput", "threads": args.threads, "cpus": os.cpu_count(), "load_at_start": load0,
-              "matmul_gflops": matmul_gflops(), "plain_torch_updates_per_s": plain_torch_updates_per_s()}
+              "matmul_gflops": matmul_gflops(), "plain_torch_updates_per_s": plain_torch_updates_per_s(),
+              # information only (leaper trains in fp32): what bf16 autocast would give this update here
+              "plain_torch_bf16_autocast_updates_per_s": plain_torch_updates_per_s(bf16=True)}
     result["training"] = real_training(args.episodes, args.threads)  # the shipped defaults (conf/train.yaml)
     result["schedules"] = {}
     for sched in args.schedules:  # side by side in this process, so their ratio is not the machine's noise
