@@ -17,6 +17,11 @@ def work(cfg: EvalCommand, run_dir):
     r = run_eval(cfg, run_dir)
     print(f"leaper eval: {r.controller} on {r.env}: success {r.successes}/{r.episodes} = {r.success_rate:.2f} "
           f"(90% CI {r.ci90_low:.2f}-{r.ci90_high:.2f}), mean final distance {r.mean_final_distance:.3f} m -> {run_dir}/eval.json")
+    if cfg.eval.start == "plan":
+        rows = r.by_start_index()
+        hits = [row["start_index"] for row in rows if row["success_rate"] >= 0.5]
+        print(f"leaper eval: from {len(rows)} of the plan's {r.settings['start_states']} reset states; success >= 0.5 from {len(hits)}"
+              + (f", the earliest plan state {hits[0]}" if hits else "") + " (by_start_index in eval.json)")
     return r.success_rate
 
 

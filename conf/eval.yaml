@@ -11,6 +11,9 @@ eval:
   obs_noise: false         # add the env's observation noise
   action_delay: 0          # apply each action this many control steps late (robustness beyond the paper)
   record_episodes: 100     # at most this many episodes are drawn in eval.rrd and written to rollouts.mcap
+  start: S                 # S: episodes start from the task's start distribution (the paper's test). plan: episode i
+                           # starts at rest in plan state i mod n (controller=policy; the train run's plan.npz or plan=),
+                           # and eval.json gets by_start_index: from which plan states the policy succeeds
 checkpoint: null           # controller=policy: a run folder of leaper train or a checkpoint file
 plan: null                 # controller=open_loop|ilqr: a plan.npz (default: the cached plan of env + planner)
 seed: 1000                 # evaluation seed, distinct from training seeds: episode i draws start and physics from (seed, i)

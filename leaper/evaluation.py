@@ -39,6 +39,7 @@ class EpisodeResult:
     fault: bool  # the simulator reported a fault (counted as a failure)
     start: list  # the C-state [4, 3] the episode started in
     physics: dict  # the episode's physics draw (cube masses, frictions)
+    start_index: int | None = None  # eval.start=plan: the index of the plan state it started in
 
 
 @dataclass
@@ -60,20 +61,34 @@ class EvalResult:
 
     def to_json(self) -> dict[str, Any]:
         d = {k: v for k, v in asdict(self).items() if k not in ("states", "per_episode")}
+        if any(e.start_index is not None for e in self.per_episode):
+            d["by_start_index"] = self.by_start_index()
         d["per_episode"] = [asdict(e) for e in self.per_episode]
         return d
+
+    def by_start_index(self) -> list[dict[str, Any]]:
+        """eval.start=plan: episodes and successes per plan state, the frontier of what was learned."""
+        out: dict[int, dict[str, Any]] = {}
+        for e in self.per_episode:
+            row = out.setdefault(e.start_index, {"start_index": e.start_index, "episodes": 0, "successes": 0})
+            row["episodes"] += 1
+            row["successes"] += int(e.success)
+        return [{**r, "success_rate": r["successes"] / r["episodes"]} for _, r in sorted(out.items())]
 
 
 def episode_rng(seed: int, episode: int) -> np.random.Generator:
     return np.random.default_rng([int(seed), int(episode)])
 
 
-def evaluate(env, controller, episodes: int, seed: int, action_delay: int = 0) -> EvalResult:
+def evaluate(env, controller, episodes: int, seed: int, action_delay: int = 0, starts: np.ndarray | None = None,
+             start_ids: list[int] | None = None) -> EvalResult:
     """Run `episodes` episodes of `controller` in `env` (batched over env.num_envs); see the module docstring.
 
     `action_delay` = d applies the action computed at step t at step t + d (zero velocity before):
     a stale-action robustness test beyond the paper. The env's own settings decide randomised
-    physics and observation noise.
+    physics and observation noise. `starts` [n, 4, 3] replaces S: episode i starts at rest in
+    starts[i mod n] (eval.start=plan: the plan's states, as training resets use them), recorded as
+    its `start_index` (start_ids[i mod n] when given: the states' indices in the plan).
     """
     t0 = time.perf_counter()
     B, H = env.num_envs, env.horizon
@@ -82,15 +97,15 @@ def evaluate(env, controller, episodes: int, seed: int, action_delay: int = 0) -
     results: list[EpisodeResult] = []
     for first in range(0, episodes, B):
         ids = list(range(first, first + B))  # ids >= episodes fill a last partial batch and are dropped
-        starts = []
+        first_states = []
         for j, ep in enumerate(ids):
             rng = episode_rng(seed, ep)
-            start = scene.sample_start(rng, 1)
+            start = scene.sample_start(rng, 1) if starts is None else starts[ep % len(starts)][None]
             env.set_rng_state(rng.bit_generator.state)  # the episode's physics (and obs noise) come from its own stream
             mask = np.zeros(B, dtype=bool)
             mask[j] = True
             env.reset(states=start, mask=mask)
-            starts.append(start[0])
+            first_states.append(start[0])
         controller.reset(env, None)
         obs = env.observe()
         traj = [env.get_states()]
@@ -110,8 +125,8 @@ def evaluate(env, controller, episodes: int, seed: int, action_delay: int = 0) -
             states[ep] = traj[j]
             results.append(EpisodeResult(
                 episode=ep, success=bool(step.success[j]), final_distance=float(final[j]),
-                min_distance=float(min_dist[j]), fault=bool(step.fault[j]), start=starts[j].tolist(),
-                physics=env.physics[j],
+                min_distance=float(min_dist[j]), fault=bool(step.fault[j]), start=first_states[j].tolist(),
+                physics=env.physics[j], start_index=_start_index(ep, starts, start_ids),
             ))
     n_ok = sum(r.success for r in results)
     low, high = wilson_interval(n_ok, episodes, 0.90)
@@ -120,25 +135,47 @@ def evaluate(env, controller, episodes: int, seed: int, action_delay: int = 0) -
         success_rate=n_ok / episodes, ci90_low=low, ci90_high=high,
         mean_final_distance=float(np.mean([r.final_distance for r in results])),
         faults=sum(r.fault for r in results), seed=int(seed),
-        settings={"randomise": bool(env.randomise), "obs_noise": bool(env.obs_noise), "action_delay": int(action_delay),
+        settings={"start": "S" if starts is None else "plan", "randomise": bool(env.randomise), "obs_noise": bool(env.obs_noise),
+                  "action_delay": int(action_delay),
                   "num_envs": B, "horizon": H, "goal_radius": scene.goal_radius},
         per_episode=results, wall_s=time.perf_counter() - t0, states=states,
     )
+
+
+def _start_index(episode: int, starts: np.ndarray | None, start_ids: list[int] | None) -> int | None:
+    if starts is None:
+        return None
+    k = episode % len(starts)
+    return int(start_ids[k]) if start_ids is not None else k
 
 
 # --- leaper eval -----------------------------------------------------------------------------
 def check_inputs(cfg: "EvalCommand") -> None:
     """Input errors of `leaper eval`, raised before any run folder exists (cli/eval.py calls it per job)."""
     name = cfg.controller.name
+    if cfg.eval.start == "plan" and name != "policy":
+        raise ConfigError(f"eval.start=plan is for controller=policy ({name} follows its plan from its first state); use eval.start=S")
     if name == "policy":
         if cfg.checkpoint is None:
             raise ConfigError("controller=policy needs checkpoint=<run folder of leaper train or a checkpoint file>")
         if not Path(cfg.checkpoint).exists():
             raise ArtifactError(f"checkpoint={cfg.checkpoint}: no such file or folder")
+        if cfg.eval.start == "plan" and cfg.plan is None:
+            _train_run_plan(cfg.checkpoint)
     elif cfg.plan is not None:
         from leaper.planning.plan import Plan
 
         Plan.load(cfg.plan).check_env(cfg.env.name)
+
+
+def _train_run_plan(checkpoint: str) -> Path:
+    """The plan.npz a `leaper train` run keeps (the plan it reset from), for a run folder or a checkpoint in it."""
+    ckpt = Path(checkpoint)
+    folder = ckpt if ckpt.is_dir() else ckpt.parent.parent  # <run>/checkpoints/final.pt
+    if not (folder / "plan.npz").is_file():
+        raise ArtifactError(f"eval.start=plan: {checkpoint} has no plan.npz beside it (a HER run, or a bare checkpoint); "
+                            "give plan=<plan.npz>")
+    return folder / "plan.npz"
 
 
 def resolve_plan(cfg: "EvalCommand", scene) -> "Plan | None":
@@ -148,7 +185,11 @@ def resolve_plan(cfg: "EvalCommand", scene) -> "Plan | None":
         plan = Plan.load(cfg.plan)
         plan.meta.setdefault("path", str(cfg.plan))
     elif cfg.controller.name == "policy":
-        return None
+        if cfg.eval.start != "plan":
+            return None
+        path = _train_run_plan(cfg.checkpoint)
+        plan = Plan.load(path)
+        plan.meta.setdefault("path", str(path))
     else:
         from leaper.planning import get_plan
 
@@ -172,11 +213,17 @@ def run_eval(cfg: "EvalCommand", run_dir: Path) -> EvalResult:
     env = RearrangementEnv(scene, num_envs=min(cfg.eval.num_envs, cfg.eval.episodes), seed=cfg.seed,
                            randomise=cfg.eval.randomise, obs_noise=cfg.eval.obs_noise)
     env.horizon = horizon  # plan-following baselines run as long as their plan (see plan_horizon)
+    starts = start_ids = None
+    if cfg.eval.start == "plan":  # the plan's valid reset states, as `leaper train` resets to them
+        start_ids = plan.reset_state_ids(scene)
+        starts = plan.states[start_ids]
     try:
-        result = evaluate(env, controller, cfg.eval.episodes, cfg.seed, cfg.eval.action_delay)
+        result = evaluate(env, controller, cfg.eval.episodes, cfg.seed, cfg.eval.action_delay, starts=starts, start_ids=start_ids)
     finally:
         env.close()
     result.settings.update(controller_setup_s=setup_s, checkpoint=cfg.checkpoint, controller_config=asdict(cfg.controller))
+    if start_ids is not None:
+        result.settings["start_states"] = len(start_ids)  # the plan's valid reset states (eval.episodes / this = passes)
     if plan is not None:
         result.settings["plan"] = {k: plan.meta.get(k) for k in ("path", "env", "contact", "seed", "solved", "goal_distance_m")}
         result.settings["plan"]["steps"] = len(plan)

@@ -199,3 +199,23 @@ def test_resume_without_a_checkpoint_and_corrupt_checkpoint_fail_cleanly(tmp_pat
         train(tiny_command(tmp_path, plan_file, f"train.resume_from={bad}"), tmp_path)
     assert "\n" not in str(e.value)
     assert not (tmp_path / "metrics.csv").exists() and not (tmp_path / "eval.json").exists()
+
+
+def test_a_train_run_is_evaluated_from_the_plan_states_it_reset_to(tmp_path, full_dir):
+    """`leaper eval eval.start=plan checkpoint=<train run>` takes the run's own plan.npz."""
+    import json
+
+    from leaper.planning.plan import Plan
+
+    run = tmp_path / "eval"
+    cmd = [sys.executable, "-m", "leaper.cli.main", "eval", "controller=policy", f"checkpoint={full_dir}", "eval.start=plan",
+           "eval.episodes=4", "eval.num_envs=4", "eval.record_episodes=1", f"hydra.run.dir={run}"]
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=240)
+    assert p.returncode == 0, p.stderr
+    assert "from 4 of the plan's" in p.stdout
+    ev = json.loads((run / "eval.json").read_text())
+    plan = Plan.load(full_dir / "plan.npz")
+    assert ev["settings"]["start"] == "plan" and ev["settings"]["plan"]["path"] == str(full_dir / "plan.npz")
+    assert [row["start_index"] for row in ev["by_start_index"]] == [0, 1, 2, 3]
+    for e in ev["per_episode"]:  # every episode started in the plan state it names
+        np.testing.assert_allclose(e["start"], plan.states[e["start_index"]], atol=1e-9)

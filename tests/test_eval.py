@@ -88,8 +88,13 @@ def test_leaper_eval_writes_eval_json_rrd_and_mcap(plan_file, tmp_path):
     (["controller=policy", "checkpoint=/nonexistent/run"], "no such file"),
     (["controller=teleport"], "controller=teleport"),
     (["controller=open_loop", "plan=/nonexistent/plan.npz"], "no plan"),
+    (["eval.start=middle"], "eval.start=middle: unknown"),
+    (["controller=ilqr", "eval.start=plan"], "eval.start=plan is for controller=policy"),
+    (["controller=policy", "checkpoint=RUN_WITHOUT_PLAN", "eval.start=plan"], "has no plan.npz"),
 ])
 def test_bad_input_fails_with_one_line_and_no_run_folder(tmp_path, args, message):
+    (tmp_path / "her_run" / "checkpoints").mkdir(parents=True)  # a train run folder without plan.npz (a HER run)
+    args = [a.replace("RUN_WITHOUT_PLAN", str(tmp_path / "her_run")) for a in args]
     run = tmp_path / "run"
     p = leaper("env=env1", *args, f"hydra.run.dir={run}")
     assert p.returncode != 0
@@ -102,3 +107,20 @@ def test_a_plan_for_another_env_is_refused(plan_file, tmp_path):
     run = tmp_path / "run"
     p = leaper("env=env2", "controller=ilqr", f"plan={plan_file}", f"hydra.run.dir={run}")
     assert p.returncode != 0 and "made for env1" in p.stderr and not (run / "eval.json").exists()
+
+
+def test_episodes_can_start_from_plan_states(scene1):
+    """eval.start=plan: episode i starts at rest in plan state i mod n, and results are kept per state."""
+    plan = scripted_push_plan(scene1)
+    starts = plan.states[[0, len(plan) // 2, len(plan) - 1]]
+    assert scene1.goal_distance(starts[-1:])[0] < scene1.goal_radius <= scene1.goal_distance(starts[:1])[0]
+    env = RearrangementEnv(scene1, num_envs=2, randomise=False, threads=1)
+    r = evaluate(env, StandStill(), episodes=6, seed=0, starts=starts, start_ids=[0, 5, 9])
+    env.close()
+    np.testing.assert_allclose(r.states[:, 0], starts[[0, 1, 2, 0, 1, 2]], atol=1e-6)  # each episode in its state
+    assert [e.start_index for e in r.per_episode] == [0, 5, 9, 0, 5, 9]
+    # standing still succeeds exactly where the target already lies in the goal: the plan's last state
+    assert r.by_start_index() == [{"start_index": 0, "episodes": 2, "successes": 0, "success_rate": 0.0},
+                                  {"start_index": 5, "episodes": 2, "successes": 0, "success_rate": 0.0},
+                                  {"start_index": 9, "episodes": 2, "successes": 2, "success_rate": 1.0}]
+    assert r.settings["start"] == "plan" and r.to_json()["by_start_index"] == r.by_start_index()

@@ -50,6 +50,9 @@ def sweep(tmp_path):
     for k, (ctrl, rate) in enumerate([("open_loop", 0.1), ("ilqr", 0.5), ("policy", 0.97)]):
         make_run(tmp_path / "evals" / str(k), "eval", {"env": {"name": "env1"}, "controller": {"name": ctrl}},
                  {"eval.json": eval_json("env1", ctrl, rate)})
+    # a diagnostic from plan states (eval.start=plan): not the paper's test from S, kept out of its table
+    make_run(tmp_path / "evals" / "from_plan", "eval", {"env": {"name": "env1"}, "controller": {"name": "policy"}, "eval": {"start": "plan"}},
+             {"eval.json": eval_json("env1", "policy", 0.0)})
     for k, t in enumerate([0.5, 1.0, 2.0]):
         make_run(tmp_path / "plans" / str(k), "plan", {"env": {"name": "env1"}, "planner": {"contact": "weld"}},
                  {"plan.json": json.dumps({"env": "env1", "contact": "weld", "planning_time_s": t, "solved": True, "length": 30}),
@@ -111,7 +114,10 @@ def test_report_cli_writes_figures_and_every_run(sweep):
     for f in ("learning_curves.png", "learning_curves.svg", "episodes_to_80.png", "episodes_to_80.svg"):
         assert (out / f).stat().st_size > 1000
     listing = md.split("## Runs")[1]
-    assert listing.count("| train |") == 6 and listing.count("| eval |") == 3 and listing.count("| plan |") == 4
+    assert listing.count("| train |") == 6 and listing.count("| eval |") == 4 and listing.count("| plan |") == 4
+    table_row = next(line for line in md.splitlines() if line.startswith("| env1 | 0.10 ["))
+    assert "| 0.97 [" in table_row  # the policy cell pools only the runs from S
+    assert "Not in the tables: 1 eval runs with `eval.start=plan`" in md and "from_plan" in md
     assert "5_killed" in md.split("## Incomplete runs")[1]
     assert "| env1 | 0.10 [" in md  # open-loop column of the controller table
     assert "| env1 | weld | 4 | 75% | 1.50 |" in md  # the unsolved trial counts at its time limit

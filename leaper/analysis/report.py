@@ -28,6 +28,10 @@ def _order(method: str) -> tuple[int, str]:
     return (METHOD_ORDER.index(base) if base in METHOD_ORDER else len(METHOD_ORDER), method)
 
 
+def _eval_start(run: Run) -> str:
+    return str(run.config.get("eval", {}).get("start", "S"))  # runs older than eval.start started from S
+
+
 def _save(fig, out: Path, name: str) -> list[str]:
     files = []
     for ext in ("png", "svg"):
@@ -181,7 +185,9 @@ def build_report(paths: list[str | Path], out: str | Path, threshold: float = 0.
 def _write(runs: list[Run], out: Path, threshold: float, paths) -> str:
     ok = [r for r in runs if r.ok]
     train = [r for r in ok if r.command == "train"]
-    evals = [r for r in ok if r.command == "eval"]
+    evals = [r for r in ok if r.command == "eval" and _eval_start(r) == "S"]
+    # Episodes from plan states (eval.start=plan, a diagnostic) are not the paper's test from S.
+    from_plan = [r for r in ok if r.command == "eval" and _eval_start(r) != "S"]
     plans = [r for r in ok if r.command == "plan"]
     lines = [
         "# LeaPER report",
@@ -191,6 +197,9 @@ def _write(runs: list[Run], out: Path, threshold: float, paths) -> str:
         f"{len(train)} train, {len(evals)} eval, {len(plans)} plan complete; {len(runs) - len(ok)} incomplete.",
         "",
     ]
+    if from_plan:
+        lines += [f"Not in the tables: {len(from_plan)} eval runs with `eval.start=plan` (episodes from plan states, not S): "
+                  f"{', '.join(f'`{display_path(r.path)}`' for r in from_plan)}.", ""]
     lines += settings_lines(train, evals)
     if train:
         curves = agg.learning_curves(train)

@@ -64,6 +64,7 @@ class EvalConfig:
     obs_noise: bool = False
     action_delay: int = 0
     record_episodes: int = 100  # at most this many episodes go into eval.rrd and rollouts.mcap
+    start: str = "S"  # S (the task's start distribution) | plan (episode i from plan state i mod n, at rest)
 
     def validate(self) -> "EvalConfig":
         if self.episodes < 1:
@@ -72,6 +73,8 @@ class EvalConfig:
             raise ConfigError(f"eval.num_envs={self.num_envs}: must be a positive integer")
         if self.action_delay < 0:
             raise ConfigError(f"eval.action_delay={self.action_delay}: must be >= 0 control steps")
+        if self.start not in ("S", "plan"):
+            raise ConfigError(f"eval.start={self.start}: unknown; choose S (the task's start distribution) or plan (the plan's states)")
         if self.record_episodes < 0:
             raise ConfigError(f"eval.record_episodes={self.record_episodes}: must be >= 0")
         return self

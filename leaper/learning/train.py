@@ -50,10 +50,7 @@ def resolve_plan(cfg, scene: Scene) -> Plan:
 
 def plan_reset_states(plan: Plan, scene: Scene) -> np.ndarray:
     """The plan's C-states that are valid MuJoCo reset states (contact allowed, no deep overlap)."""
-    ok = [s for s in plan.states if scene.state_problem(s) is None]
-    if not ok:
-        raise ArtifactError(f"none of the plan's {len(plan.states)} states is a valid state of scene {scene.name}")
-    return np.asarray(ok)
+    return plan.states[plan.reset_state_ids(scene)]
 
 
 class MetricsCSV:

@@ -84,3 +84,11 @@ class Plan:
     def check_env(self, env_name: str) -> None:
         if self.env is not None and self.env != env_name:
             raise ArtifactError(f"the plan was made for {self.env}, not {env_name}; pass env={self.env} or a plan of {env_name}")
+
+    def reset_state_ids(self, scene) -> list[int]:
+        """Indices of the states that are valid MuJoCo reset states of `scene` (contact allowed, no deep
+        overlap): the states LeaPER resets to in training and `eval.start=plan` starts from."""
+        ids = [i for i, state in enumerate(self.states) if scene.state_problem(state) is None]
+        if not ids:
+            raise ArtifactError(f"none of the plan's {len(self.states)} states is a valid state of scene {scene.name}")
+        return ids
