@@ -94,3 +94,39 @@ def test_episode_boundaries_keeps_termination_false_and_drops_diverged_steps():
     assert not flat["next", "terminated"].any()
     done_at = flat["observation"][flat["next", "done"].squeeze(-1)].tolist()
     assert sorted(map(tuple, done_at)) == [(0.0, 5.0), (1.0, 2.0), (1.0, 5.0), (2.0, 5.0)]
+
+
+def test_a_full_buffer_that_wraps_round_still_samples_goals_of_the_same_episode():
+    """The storage wraps once capacity is reached (Env 3 does at 6667 episodes of 150 steps); TorchRL's
+    HERReplayBuffer then fails on every sample but the first (her.py), ours keeps relabelling within episodes."""
+    import pytest
+    from torchrl.data import HERReplayBuffer, LazyTensorStorage
+
+    def fill(buf):
+        for _ in range(3):  # 3 x 18 transitions into 40 slots: the third write wraps round
+            buf.extend(episode_boundaries(tagged_rollout()))
+        return buf
+
+    buf = fill(make_her_buffer(reward, capacity=40, batch_size=2000, k=4))
+    assert len(buf) == 40 and buf._storage._is_full
+    for _ in range(3):  # as in training: sample, write again (wrapping), sample; the cache key is compared each time
+        batch = buf.sample()
+        buf.extend(episode_boundaries(tagged_rollout()))
+    batch = buf.sample()
+    env, step = batch["observation"].unbind(-1)
+    goal = batch["desired_goal"]
+    relabelled = ~torch.all(goal == GOAL, dim=-1)
+    assert relabelled.float().mean().item() > 0.7
+    goal_env = torch.div(goal[relabelled, 0] - 1, 10, rounding_mode="floor")
+    goal_step = goal[relabelled, 0] - 1 - 10 * goal_env
+    assert torch.equal(goal_env, env[relabelled]) and torch.all(goal_step >= step[relabelled])
+    expected = reward(batch["next", "achieved_goal"].numpy(), goal.numpy())
+    assert np.array_equal(batch["next", "reward"].squeeze(-1).numpy(), expected)
+    # TorchRL's own buffer fails the same way: when this stops failing, the subclass can go
+    plain = fill(HERReplayBuffer(buf.reward_fn, her_ratio=0.8,
+                                 strategy="future", goal_key="desired_goal", achieved_goal_key=("next", "achieved_goal"),
+                                 storage=LazyTensorStorage(40), batch_size=2000))
+    plain.sample()
+    plain.extend(episode_boundaries(tagged_rollout()))
+    with pytest.raises(RuntimeError, match="ambiguous"):
+        plain.sample()

@@ -8,7 +8,12 @@ own `compute_reward`. Pitfalls of HERReplayBuffer in TorchRL 0.14.1 (../shared/D
   the goal a transition achieves is `("next", "achieved_goal")`, which `make_her_buffer` passes;
 - it finds episodes in a 1-D storage from `("next", "done")` only, so a batch [B, T] from several
   envs must be flattened env by env with the last step of each env's chunk marked done
-  (`episode_boundaries`), or relabelled goals of one env's chunk come from the next env's.
+  (`episode_boundaries`), or relabelled goals of one env's chunk come from the next env's;
+- once the storage is full and a write wraps round, the storage's write cursor is a tensor, and
+  the buffer's episode-cache key (which holds it) can no longer be compared: every `sample()`
+  raises "Boolean value of Tensor ... is ambiguous". An Env 3 run (150-step episodes) hit it at
+  6667 episodes, when 1M transitions had been written. `WrapSafeHERReplayBuffer` keys the cache
+  by the cursor's last index instead.
 """
 
 from __future__ import annotations
@@ -19,6 +24,7 @@ import numpy as np
 import torch
 from tensordict import TensorDictBase
 from torchrl.data import HERReplayBuffer, LazyTensorStorage
+from torchrl.data.replay_buffers.her import _resolve_cursor  # the cursor -> last index rule the buffer itself uses
 
 # What a transition keeps in the replay buffer (the collector adds bookkeeping we drop).
 STORED_KEYS = (
@@ -51,8 +57,16 @@ def goal_reward_fn(compute_reward: Callable[[np.ndarray, np.ndarray], np.ndarray
     return reward_fn
 
 
+class WrapSafeHERReplayBuffer(HERReplayBuffer):
+    """HERReplayBuffer whose episode cache survives the storage wrapping round (see module doc)."""
+
+    def _storage_cache_key(self, storage) -> tuple:
+        length, cursor, full = super()._storage_cache_key(storage)
+        return length, _resolve_cursor(cursor), full
+
+
 def make_her_buffer(compute_reward, capacity: int, batch_size: int, k: int = 4) -> HERReplayBuffer:
-    return HERReplayBuffer(
+    return WrapSafeHERReplayBuffer(
         goal_reward_fn(compute_reward),
         her_ratio=her_ratio(k),
         strategy="future",
