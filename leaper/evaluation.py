@@ -162,7 +162,7 @@ def check_inputs(cfg: "EvalCommand") -> None:
             raise ArtifactError(f"checkpoint={cfg.checkpoint}: no such file or folder")
         if cfg.eval.start == "plan" and cfg.plan is None:
             _train_run_plan(cfg.checkpoint)
-    elif cfg.plan is not None:
+    if cfg.plan is not None:  # any controller: a policy reads it too with eval.start=plan
         from leaper.planning.plan import Plan
 
         Plan.load(cfg.plan).check_env(cfg.env.name)

@@ -91,6 +91,7 @@ def test_leaper_eval_writes_eval_json_rrd_and_mcap(plan_file, tmp_path):
     (["eval.start=middle"], "eval.start=middle: unknown"),
     (["controller=ilqr", "eval.start=plan"], "eval.start=plan is for controller=policy"),
     (["controller=policy", "checkpoint=RUN_WITHOUT_PLAN", "eval.start=plan"], "has no plan.npz"),
+    (["controller=policy", "checkpoint=RUN_WITHOUT_PLAN", "eval.start=plan", "plan=/nonexistent/plan.npz"], "no plan"),
 ])
 def test_bad_input_fails_with_one_line_and_no_run_folder(tmp_path, args, message):
     (tmp_path / "her_run" / "checkpoints").mkdir(parents=True)  # a train run folder without plan.npz (a HER run)
