@@ -19,7 +19,7 @@ import mujoco
 import numpy as np
 
 from leaper.envs.base import Step, sparse_reward
-from leaper.envs.mjcf import ModelLayout, build_model
+from leaper.envs.mjcf import RIM, ModelLayout, build_model, pair_friction
 from leaper.scene import BODIES, HAND, TARGET, Scene
 
 # Warnings after which MuJoCo has reset or corrupted the simulation state on its own.
@@ -42,7 +42,11 @@ class PhysicsRandomiser:
     """Per-episode physics draws: cube masses and every entity's friction ~ Normal(nominal, k * nominal).
 
     A draw below `min_fraction * nominal` is invalid (a non-physical or degenerate value) and is
-    redrawn, as the paper resamples invalid parameters.
+    redrawn, as the paper resamples invalid parameters. With k = 2 and min_fraction = 0.05 (the
+    paper's law and our redraw floor) a draw is nominal x (mean 2.04, median 1.82; 27 % of draws are
+    below nominal). Each contact pair then gets the geometric mean of its two entities' frictions
+    (`mjcf.pair_friction`): for two such draws a median of 1.65 x nominal (MuJoCo's default, the
+    larger of the two, would give 2.7 x: Env 3's wall-target pair above 1.0 in 70 % of episodes).
     """
 
     def __init__(self, scene: Scene, nominal: mujoco.MjModel):
@@ -51,13 +55,16 @@ class PhysicsRandomiser:
         self.mass0 = nominal.body_mass.copy()
         self.inertia0 = nominal.body_inertia.copy()
         self.friction0 = nominal.geom_friction[:, 0].copy()
-        # One friction draw per physical entity: all of the hand's boxes share one.
-        groups: dict[int, list[int]] = {}
+        # One friction draw per physical entity: all of the hand's boxes share one, and so do the
+        # rim's four sides; the table and each wall are entities of their own.
+        rim = {nominal.geom(n).id for n in RIM}
+        groups: dict[int | str, list[int]] = {}
         for g in range(nominal.ngeom):
             body = int(nominal.geom_bodyid[g])
-            key = body if body != 0 else -(g + 1)  # world geoms (table, each wall) are separate entities
+            key = body if body != 0 else ("rim" if g in rim else -(g + 1))
             groups.setdefault(key, []).append(g)
         self.friction_groups = list(groups.values())
+        self.pair_geoms = (nominal.pair_geom1.copy(), nominal.pair_geom2.copy())
 
     def _draw(self, rng: np.random.Generator, nominal: float, std_factor: float) -> float:
         if std_factor == 0:
@@ -80,6 +87,8 @@ class PhysicsRandomiser:
             f = f0 if rng is None else self._draw(rng, f0, self.cfg.friction_std)
             model.geom_friction[geoms, 0] = f
             frictions.append(float(f))
+        g1, g2 = self.pair_geoms
+        model.pair_friction[:, :2] = pair_friction(model.geom_friction[g1, 0], model.geom_friction[g2, 0])[:, None]
         return {"mass": masses, "friction": frictions}
 
 

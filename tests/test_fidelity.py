@@ -1,0 +1,71 @@
+"""Environment and planner fidelity: the friction MuJoCo really uses, workspace bounds, clearance."""
+
+import mujoco
+import numpy as np
+import pytest
+
+from leaper.envs.mjcf import pair_friction
+from leaper.envs.rearrangement import RearrangementEnv
+from leaper.planning.physics import PushingModel
+from leaper.scene import HAND, TARGET
+
+
+def _target_on_wall(scene):
+    s = scene.x_I.copy()
+    wall = scene.walls[0]
+    s[TARGET] = [0.6, wall[1] - wall[3] / 2 - scene.cube_size / 2 + 5e-4, 0.0]
+    s[HAND] = [0.6, 0.15, 0.0]
+    return s
+
+
+def test_wall_target_contact_uses_the_geometric_mean_of_the_sampled_frictions(scene3):
+    """Read back the friction of MuJoCo's own wall-target contact, episode after episode."""
+    env = RearrangementEnv(scene3, num_envs=1, seed=3, randomise=True, threads=1)
+    m, state = env.models[0], _target_on_wall(scene3)
+    wall, target = m.geom("wall0").id, m.geom("target").id
+    seen = []
+    for _ in range(20):
+        env.reset(states=state[None])
+        d = env.datas[0]
+        mujoco.mj_step(m, d, nstep=5)
+        mu = [d.contact[i].friction[0] for i in range(d.ncon) if {d.contact[i].geom1, d.contact[i].geom2} == {wall, target}]
+        assert mu, "the target resting on the wall must touch it"
+        expected = float(pair_friction(m.geom_friction[wall, 0], m.geom_friction[target, 0]))
+        assert mu[0] == pytest.approx(expected, rel=1e-9)
+        assert mu[0] < max(m.geom_friction[wall, 0], m.geom_friction[target, 0]) or m.geom_friction[wall, 0] == m.geom_friction[target, 0]
+        seen.append(mu[0])
+    assert len(set(np.round(seen, 6))) > 10  # redrawn every episode
+
+
+def test_nominal_pairs_have_the_nominal_friction(scene3):
+    env = RearrangementEnv(scene3, num_envs=1, seed=0, randomise=False, threads=1)
+    np.testing.assert_allclose(env.models[0].pair_friction[:, 0], 0.5)
+
+
+def test_hand_and_cubes_stay_on_the_table(scene1):
+    """Full-speed pushes towards every edge: the hand stops at its joint limits, cubes at the rim."""
+    env = RearrangementEnv(scene1, num_envs=4, seed=0, randomise=False, threads=1)
+    x0, x1, y0, y1 = scene1.table
+    env.reset(states=np.repeat(scene1.x_I[None], 4, axis=0))
+    lim = scene1.action_limits
+    actions = np.array([[-lim[0], 0, 0], [lim[0], 0, 0], [0, -lim[1], 0], [0, lim[1], 0]])
+    for _ in range(60):  # 6 s at 0.25 m/s: 1.5 m, more than the table
+        env.step(actions)
+        s = env.get_states()
+        assert np.all(s[:, :, 0] >= x0 - 0.01) and np.all(s[:, :, 0] <= x1 + 0.01)
+        assert np.all(s[:, :, 1] >= y0 - 0.01) and np.all(s[:, :, 1] <= y1 + 0.01)
+    assert s[3, TARGET, 1] > y1 - 0.03  # pushed to the far edge and held there by the rim
+    assert s[1, HAND, 0] == pytest.approx(x1, abs=0.01)
+
+
+def test_clearance_refuses_a_cube_near_a_wall_but_not_the_hand(scene3):
+    state = _target_on_wall(scene3)
+    state[TARGET, 1] -= 0.01  # 1 cm from the wall
+    flat = list(state.reshape(-1))
+    assert PushingModel(scene3, "quasistatic", 10, clearance=0.0).problem(flat) is None
+    assert "clearance" in PushingModel(scene3, "quasistatic", 10, clearance=0.02).problem(flat)
+    state[TARGET, 1] -= 0.02  # 3 cm away
+    assert PushingModel(scene3, "quasistatic", 10, clearance=0.02).problem(list(state.reshape(-1))) is None
+    hand_near = scene3.x_I.copy()
+    hand_near[HAND, 1] = scene3.walls[0][1] - scene3.walls[0][3] / 2 - 0.05 - 0.001  # fingertips 1 mm off the wall
+    assert PushingModel(scene3, "quasistatic", 10, clearance=0.02).problem(list(hand_near.reshape(-1))) is None
