@@ -1,4 +1,4 @@
-"""Sweeps through Hydra launchers (issue 7): a tiny 2 seeds x 2 alphas grid through joblib and
+"""Sweeps through Hydra launchers: a tiny 2 seeds x 2 alphas grid through joblib and
 through submitit_local (the Slurm code path on one machine), then `leaper report` over the sweep;
 a Ray launcher sweep against a local Ray instance that the test starts and stops."""
 

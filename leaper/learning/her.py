@@ -3,7 +3,7 @@
 HER 'future' (Andrychowicz et al. 2017; baselines' HER, replay_k = 4): a fraction
 her_ratio = 1 - 1/(1 + k) = 0.8 of every sampled batch gets, as its desired goal, an achieved goal of
 the same episode at the same or a later step, and the reward recomputed for that goal by the env's
-own `compute_reward`. Pitfalls of HERReplayBuffer in TorchRL 0.14.1 (../shared/DEPENDENCIES.md):
+own `compute_reward`. Pitfalls of HERReplayBuffer in TorchRL 0.14.1:
 - its default `achieved_goal_key` reads the achieved goal *before* the transition, one step early;
   the goal a transition achieves is `("next", "achieved_goal")`, which `make_her_buffer` passes;
 - it finds episodes in a 1-D storage from `("next", "done")` only, so a batch [B, T] from several
