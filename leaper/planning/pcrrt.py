@@ -29,7 +29,7 @@ from leaper.planning.plan import Plan
 from leaper.planning.rollout import rollout
 from leaper.scene import Scene
 
-REPLAY_TOL = 1e-3  # metres: the bound on replay deviation
+REPLAY_TOL = 1e-3  # metres: a plan whose replay from x_I strays further than this from OMPL's knots is refused
 Progress = Callable[[dict], None]
 
 
