@@ -12,12 +12,15 @@ building either engine.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import hashlib
+import json
+from dataclasses import asdict, dataclass, is_dataclass
+from typing import Any
 
 import numpy as np
 
 from leaper.envs.config import EnvConfig
-from leaper.errors import InvalidStateError
+from leaper.errors import ConfigError, InvalidStateError
 
 BODIES = ("hand", "target", "cube2", "cube3")
 HAND, TARGET, CUBE2, CUBE3 = range(4)
@@ -59,9 +62,16 @@ class Scene:
 
     @classmethod
     def from_config(cls, config: EnvConfig) -> "Scene":
+        """The scene of a config, refused (ConfigError / InvalidStateError) unless x_I and the goal make sense."""
         scene = cls(config.validate())
         scene.check_state(scene.x_I, what="the start configuration x_I")
+        scene.check_goal()
         return scene
+
+    @property
+    def hash(self) -> str:
+        """Identity of the geometry and task (see `scene_hash`), stored in plans and checkpoints."""
+        return scene_hash(self.config)
 
     # --- geometry -------------------------------------------------------------------------
     @property
@@ -162,6 +172,19 @@ class Scene:
         if problem is not None:
             raise InvalidStateError(f"{what} of scene {self.name} is invalid: {problem}")
 
+    def check_goal(self) -> None:
+        """A goal the target's centre cannot reach would cost a whole planning time limit to discover."""
+        (gx, gy), (x0, x1, y0, y1) = self.goal, self.table
+        if not (x0 <= gx <= x1 and y0 <= gy <= y1):
+            raise ConfigError(f"env.goal.position=[{gx:g}, {gy:g}] of scene {self.name} is off the table [{x0:g}, {x1:g}] x "
+                              f"[{y0:g}, {y1:g}]; move the goal onto the table (env.goal.position in the scene file)")
+        point = np.array([gx, gy])
+        for i, wall in enumerate(self.wall_polygons()):
+            e, d = np.roll(wall, -1, axis=0) - wall, point - wall
+            if np.all(e[:, 0] * d[:, 1] - e[:, 1] * d[:, 0] > 0):  # counter-clockwise polygon: left of every edge
+                raise ConfigError(f"env.goal.position=[{gx:g}, {gy:g}] of scene {self.name} is inside env.walls[{i}]; "
+                                  "move the goal or the wall")
+
     def sample_start(self, rng: np.random.Generator, n: int = 1, max_tries: int = 1000) -> np.ndarray:
         """n states from the test-time start distribution S: x_I plus uniform noise on every body.
 
@@ -181,6 +204,37 @@ class Scene:
                     f"scene {self.name}: no valid start state in {max_tries} draws; reduce env.start_noise"
                 )
         return out
+
+
+# What a plan state, a goal and hence a learned policy mean: the bodies' shapes, x_I, the walls, the
+# table and the goal. Masses, frictions, start noise, horizon and MuJoCo settings are left out, so
+# evaluating under other physics or noise (a robustness test) is not refused as another scene.
+SCENE_KEYS = {
+    "table": ("x_min", "x_max", "y_min", "y_max"),
+    "hand": ("start", "boxes"),
+    "cubes": ("size", "target", "others"),
+    "walls": None,
+    "goal": ("position", "radius"),
+}
+
+
+def scene_hash(config: EnvConfig | dict[str, Any]) -> str:
+    """12 hex digits of a SHA-256 over the geometry and task of an env config (an `EnvConfig` or its asdict)."""
+    data = asdict(config) if is_dataclass(config) else dict(config)
+    part = {k: data.get(k) if keys is None else {f: (data.get(k) or {}).get(f) for f in keys} for k, keys in SCENE_KEYS.items()}
+    text = json.dumps(_floats(part), sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(text.encode()).hexdigest()[:12]
+
+
+def _floats(x):
+    """Numbers as rounded floats, so 1 and 1.0 (YAML ints, typed floats) hash alike."""
+    if isinstance(x, dict):
+        return {k: _floats(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_floats(v) for v in x]
+    if isinstance(x, (int, float)) and not isinstance(x, bool):
+        return round(float(x), 9)
+    return x
 
 
 def wrap_angle(a):
