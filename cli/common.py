@@ -2,8 +2,10 @@
 
 Flow of `leaper <cmd> <overrides>`:
 1. `prevalidate` composes the config of every job the command line describes (one, or each job of
-   a `-m` sweep) and converts it to the command's typed schema. A bad value, an unknown option or
-   a misspelt key fails here, in about a second, before Hydra creates any run folder.
+   a `-m` sweep), exactly as Hydra will (same search path: `--config-dir`, `hydra.searchpath`), and
+   converts it to the command's typed schema. A bad value, an unknown option, a misspelt key, a
+   scene whose bodies overlap or leave the table, or a plan or checkpoint of another scene fails
+   here, in about a second, before Hydra creates any run folder.
 2. Hydra's own `main` then runs the job(s); each job converts its config again (cheap) and calls
    one library function with the typed config and its run folder.
 3. The run folder gets `run.json` with `status` running -> completed | failed, so a folder whose
@@ -32,38 +34,88 @@ def fail(command: str, exc: LeaperError) -> None:
     sys.exit(exc.exit_code)
 
 
-def _job_overrides(argv: list[str]) -> list[list[str]]:
-    """The override list of every job that Hydra would launch for this command line."""
+def _parse_args(argv: list[str]):
+    """The command line as `hydra.main` reads it (Hydra's own argument parser)."""
+    from hydra._internal.utils import get_args_parser
+
+    parser = get_args_parser()
+
+    def error(message: str):
+        raise ConfigError(f"{message}; see `leaper <command> --help`")
+
+    parser.error = error  # one line instead of argparse's usage block
+    return parser.parse_args(argv)
+
+
+def compose_jobs(command: str, argv: list[str], schema: type | None = None) -> list:
+    """The config of every job that `hydra.main` would run for this command line (one, or each job of a `-m` sweep).
+
+    It builds the config search path as Hydra does: the package's configs, then `--config-dir DIR`
+    (prepended, exactly as `hydra._internal.utils._run_hydra` does) and `hydra.searchpath=[...]`
+    overrides (read by Hydra's config loader); `--config-name` picks the primary config. Each
+    sweep job is composed by the loader's own `load_sweep_config`, as launchers do. Returns the
+    composed DictConfigs, `hydra` node included.
+    """
     from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
-    from hydra.core.override_parser.overrides_parser import OverridesParser
-
-    overrides = [a for a in argv if not a.startswith("-")]
-    parsed = OverridesParser.create().parse_overrides(overrides)  # syntax errors surface here
-    if not ("-m" in argv or "--multirun" in argv):
-        return [overrides]
-    # Launcher, sweeper and other hydra/* choices do not change the job's own config.
-    parsed = [o for o in parsed if not o.key_or_group.startswith("hydra")]
-    return [job for batch in BasicSweeper.split_arguments(parsed, None) for job in batch]
-
-
-def compose_typed(config_name: str, schema: type, overrides: list[str]):
-    """Compose one job's config with Hydra's compose API and convert it to `schema`."""
-    from hydra import compose, initialize_config_module
+    from hydra._internal.hydra import Hydra
+    from hydra._internal.utils import create_automatic_config_search_path
+    from hydra.core.config_search_path import SearchPathQuery
     from hydra.core.global_hydra import GlobalHydra
+    from hydra.core.override_parser.overrides_parser import OverridesParser
     from hydra.errors import HydraException
+    from hydra.types import RunMode
+    from omegaconf import OmegaConf
     from omegaconf.errors import OmegaConfBaseException
 
-    from leaper.config import to_typed
-
+    args = _parse_args(argv)
+    overrides = list(args.overrides)
+    try:
+        OverridesParser.create().parse_overrides(overrides)
+    except Exception as exc:  # the override grammar itself (an unbalanced bracket, a bad sweep)
+        raise ConfigError(f"bad override syntax: {_hydra_message(exc)}".replace(" See https://", " (see https://") + ")") from None
+    config_name = args.config_name or command
+    search_path = create_automatic_config_search_path(None, None, args.config_path or f"pkg://{CONFIG_MODULE}")
+    if args.config_dir is not None:
+        config_dir = os.path.abspath(args.config_dir)
+        if not os.path.isdir(config_dir):
+            raise ConfigError(f"--config-dir {args.config_dir}: no such folder; give the folder that holds env/<name>.yaml")
+        search_path.prepend(provider="command-line", path=f"file://{config_dir}", anchor=SearchPathQuery(provider="schema"))
+    # A running Hydra app (a user's, composing a leaper scene inside its job) keeps its own instance.
+    outer = GlobalHydra.instance().hydra if GlobalHydra.instance().is_initialized() else None
     GlobalHydra.instance().clear()
     try:
-        with initialize_config_module(config_module=CONFIG_MODULE, version_base="1.3"):
-            cfg = compose(config_name=config_name, overrides=[o for o in overrides if not o.startswith("hydra")])
+        hydra = Hydra.create_main_hydra2(task_name=command, config_search_path=search_path)
+        if not args.multirun:
+            return [hydra.compose_config(config_name, overrides, run_mode=RunMode.RUN, from_shell=True)]
+        master = hydra.compose_config(config_name, overrides, run_mode=RunMode.MULTIRUN, from_shell=True)
+        task = OverridesParser.create().parse_overrides(OmegaConf.to_container(master.hydra.overrides.task))
+        batches = BasicSweeper.split_arguments(task, None)
+        return [hydra.config_loader.load_sweep_config(master, list(job)) for batch in batches for job in batch]
     except (HydraException, OmegaConfBaseException, ValueError) as exc:
         raise ConfigError(_hydra_message(exc, schema)) from None
     finally:
         GlobalHydra.instance().clear()
-    return to_typed(cfg, schema)
+        if outer is not None:
+            GlobalHydra.instance().initialize(outer)
+
+
+def typed_jobs(command: str, schema: type, argv: list[str]) -> list:
+    """`compose_jobs`, each job converted to the command's typed schema (and validated)."""
+    from omegaconf import OmegaConf
+
+    from leaper.config import to_typed
+
+    typed = []
+    for cfg in compose_jobs(command, argv, schema):
+        job = OmegaConf.to_container(cfg, resolve=False)
+        job.pop("hydra", None)  # Hydra's own node resolves only inside a running job
+        typed.append(to_typed(OmegaConf.create(job), schema))
+    return typed
+
+
+def compose_typed(config_name: str, schema: type, overrides: list[str]):
+    """One job's typed config for a list of overrides (and, as on the command line, `--config-dir DIR`)."""
+    return typed_jobs(config_name, schema, list(overrides))[0]
 
 
 def _hydra_message(exc: Exception, schema: type | None = None) -> str:
@@ -99,15 +151,15 @@ def _closest_key(key: str, schema: type) -> str | None:
     return match[0] if match else None
 
 
-def prevalidate(config_name: str, schema: type, argv: list[str]) -> None:
-    if any(a in INFO_FLAGS for a in argv):
-        return
-    try:
-        jobs = _job_overrides(argv)
-    except Exception as exc:  # the override grammar itself (an unbalanced bracket, a bad sweep)
-        raise ConfigError(f"bad override syntax: {_hydra_message(exc)}".replace(" See https://", " (see https://") + ")") from None
+def prevalidate(config_name: str, schema: type, argv: list[str], check: Callable[[Any], None] | None = None) -> list:
+    """Compose and check every job of the command line before Hydra makes a run folder; returns the typed jobs."""
+    if any(a.split("=", 1)[0] in INFO_FLAGS for a in argv):
+        return []
+    jobs = typed_jobs(config_name, schema, argv)
     for job in jobs:
-        compose_typed(config_name, schema, job)
+        if check is not None:
+            check(job)
+    return jobs
 
 
 def machine() -> dict[str, Any]:
@@ -144,8 +196,13 @@ class RunStatus:
         self.write()
 
 
-def hydra_command(command: str, schema: type, work: Callable[[Any, Path], Any]) -> Callable[[list[str]], None]:
-    """Build the entry point of a Hydra command that runs `work(typed_config, run_dir)`."""
+def hydra_command(command: str, schema: type, work: Callable[[Any, Path], Any],
+                  check: Callable[[Any], None] | None = None) -> Callable[[list[str]], None]:
+    """Build the entry point of a Hydra command that runs `work(typed_config, run_dir)`.
+
+    `check(typed_config)` runs on every job before any run folder exists: input files (plans,
+    checkpoints) are checked there, raising `LeaperError`s.
+    """
     import hydra
     from hydra.core.hydra_config import HydraConfig
     from hydra.types import RunMode
@@ -178,7 +235,7 @@ def hydra_command(command: str, schema: type, work: Callable[[Any, Path], Any]) 
 
     def main(argv: list[str]) -> None:
         try:
-            prevalidate(command, schema, argv)
+            prevalidate(command, schema, argv, check)
         except LeaperError as exc:
             fail(command, exc)
         sys.argv = [f"leaper {command}", *argv]

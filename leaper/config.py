@@ -8,7 +8,8 @@ turning every problem into a one-line `ConfigError` that names the key.
 from __future__ import annotations
 
 from dataclasses import dataclass, field, fields, is_dataclass
-from typing import TypeVar
+from pathlib import Path
+from typing import Sequence, TypeVar
 
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
@@ -31,6 +32,11 @@ class PlanCommand:
     cache_dir: str = "outputs/plan_cache"  # where plans are cached by content hash
     rerun_tree_max: int = 20000  # at most this many search-tree edges go into plan.rrd
 
+    def validate(self) -> "PlanCommand":
+        check_seed("seed", self.seed)
+        check_scene(self.env)
+        return self
+
 
 @dataclass
 class TrainCommand:
@@ -43,6 +49,15 @@ class TrainCommand:
     cache_dir: str = "outputs/plan_cache"
     serve: bool = False  # serve train.rrd live (gRPC) so a Rerun viewer can attach while training
     progress: bool = True
+
+    def validate(self) -> "TrainCommand":
+        check_seed("seed", self.seed)
+        for key in ("uniform", "optimal"):  # ResetConfig serves the CartPole study too, where these are defined
+            if getattr(self.reset, key) > 0:
+                raise ConfigError(f"reset.{key}={getattr(self.reset, key):g}: {key} resets exist only in the CartPole study "
+                                  "(`leaper ablate`); leaper train mixes plan states (reset.alpha) with the start distribution S")
+        check_scene(self.env)
+        return self
 
 
 @dataclass
@@ -57,6 +72,12 @@ class EvalCommand:
     cache_dir: str = "outputs/plan_cache"
     plan_seed: int = 0  # planner seed of the cached plan used when plan= is not given
 
+    def validate(self) -> "EvalCommand":
+        check_seed("seed", self.seed)
+        check_seed("plan_seed", self.plan_seed)
+        check_scene(self.env)
+        return self
+
 
 @dataclass
 class AblateCommand:
@@ -65,6 +86,26 @@ class AblateCommand:
     agent: AgentConfig = field(default_factory=AgentConfig)
     ablate: AblationConfig = field(default_factory=AblationConfig)
     seed: int = 0
+
+    def validate(self) -> "AblateCommand":
+        check_seed("seed", self.seed)
+        return self
+
+
+def check_seed(key: str, seed: int) -> None:
+    if seed < 0:  # numpy's SeedSequence and OMPL take only non-negative seeds
+        raise ConfigError(f"{key}={seed}: seeds must be integers >= 0, e.g. {key}=0")
+
+
+def check_scene(env: EnvConfig) -> None:
+    """The scene's x_I and goal, checked before any run folder (a bad layout otherwise fails after, or plans in vain)."""
+    from leaper.errors import InvalidStateError
+    from leaper.scene import Scene
+
+    try:
+        Scene.from_config(env)
+    except InvalidStateError as exc:
+        raise ConfigError(f"{exc}; fix the poses (env.hand.start, env.cubes.target, env.cubes.others) in the scene file") from None
 
 
 T = TypeVar("T")
@@ -75,6 +116,8 @@ def _one_line(exc: Exception) -> str:
     key = getattr(exc, "full_key", None)
     lines = [ln.strip() for ln in str(msg).splitlines() if ln.strip() and not ln.strip().startswith(("full_key", "object_type"))]
     text = "; ".join(lines)
+    if "(int) is incompatible with type hint 'float'" in text:
+        text += " (write a float such as 0.0, not 0)"
     return f"{key}: {text}" if key and key not in text else text
 
 
@@ -115,3 +158,28 @@ def validate(obj) -> None:
             validate(v)
     if hasattr(obj, "validate"):
         obj.validate()
+
+
+def scene_config(scene: str | Path = "env1", overrides: Sequence[str] = ()) -> EnvConfig:
+    """The typed, validated EnvConfig of a shipped scene (`env1`) or of a user's scene file.
+
+    A file is composed exactly as `leaper plan --config-dir DIR env=NAME` composes it: a file at
+    `DIR/env/NAME.yaml` is used in place (its defaults list may name siblings or shipped scenes);
+    a file elsewhere is composed from a temporary `env/` folder holding a copy of it.
+    """
+    import shutil
+    import tempfile
+
+    from leaper.cli.common import compose_typed
+
+    path = Path(scene)
+    if path.suffix not in (".yaml", ".yml"):
+        return compose_typed("plan", PlanCommand, [f"env={scene}", *overrides]).env
+    if not path.is_file():
+        raise ConfigError(f"scene file {path} does not exist; give a YAML file like conf/env/env1.yaml")
+    if path.parent.name == "env":
+        return compose_typed("plan", PlanCommand, ["--config-dir", str(path.parent.parent), f"env={path.stem}", *overrides]).env
+    with tempfile.TemporaryDirectory(prefix="leaper-scene-") as tmp:
+        (Path(tmp) / "env").mkdir()
+        shutil.copyfile(path, Path(tmp) / "env" / f"{path.stem}.yaml")
+        return compose_typed("plan", PlanCommand, ["--config-dir", tmp, f"env={path.stem}", *overrides]).env

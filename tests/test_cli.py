@@ -49,6 +49,17 @@ def test_command_help_shows_its_config_groups(tmp_path, cmd):
         (["train", "-m", "reset.alpha=0,0.5,3"], "reset.alpha=3.0"),
         (["train", "seed=[1,2"], "bad override syntax"),
         (["frobnicate"], "unknown command 'frobnicate'"),
+        (["plan", "seed=-1"], "seed=-1: seeds must be integers >= 0, e.g. seed=0"),
+        (["train", "seed=-1"], "seed=-1: seeds must be integers >= 0"),
+        (["eval", "plan_seed=-2"], "plan_seed=-2: seeds must be integers >= 0"),
+        (["plan", "env.goal.position=[0.5,1.2]"], "env.goal.position=[0.5, 1.2] of scene env1 is off the table [0, 1] x [0, 0.8]"),
+        (["train", "env=env2", "env.cubes.others=[[0.5,0.42,0.0],[0.61,0.47,0.0]]"], "cube2 overlaps a wall; fix the poses"),
+        (["train", "reset.uniform=0.2"], "reset.uniform=0.2: uniform resets exist only in the CartPole study (`leaper ablate`)"),
+        (["train", "reset.optimal=0.1"], "reset.optimal=0.1: optimal resets exist only in the CartPole study"),
+        (["train", "-m", "seed=0,-1"], "seed=-1"),
+        (["train", "train.resume=true"], "train.resume=true needs hydra.run.dir=<the run folder to continue>"),
+        (["plan", "--config-dir", "/no/such/folder", "env=mine"], "--config-dir /no/such/folder: no such folder"),
+        (["train", "env.cubes.others=[[0.39,0.38,0],[0.61,0.47,-0.2]]"], "(write a float such as 0.0, not 0)"),
     ],
 )
 def test_bad_input_fails_in_one_line_without_a_run_folder(tmp_path, args, expected):
