@@ -22,6 +22,8 @@ def work(cfg: PlanCommand, run_dir):
         tree_max=cfg.rerun_tree_max,
         cache_dir=cfg.cache_dir,
     )
+    if plan.scene_hash is None:  # run_plan stamps through the cache; without one (cache_dir=null), stamp here
+        plan.stamp(scene).save(run_dir)
     if cfg.planner.attempts > 1:
         steps = ", ".join("unsolved" if n is None else str(n) for n in stats.attempt_steps)
         print(f"plan: {cfg.planner.attempts} attempts, steps {steps}: kept search seed {stats.search_seed}")

@@ -40,7 +40,7 @@ def cache_folder(scene: Scene, planner_cfg: PlannerConfig, seed: int, cache_dir:
 
 def store_plan(plan: Plan, scene: Scene, planner_cfg: PlannerConfig, seed: int, cache_dir: str | Path) -> Path:
     folder = cache_folder(scene, planner_cfg, seed, cache_dir)
-    plan.meta["cache_key"] = folder.name.rsplit("-", 1)[-1]
+    plan.stamp(scene).meta["cache_key"] = folder.name.rsplit("-", 1)[-1]
     plan.save(folder)
     return folder
 
@@ -56,7 +56,7 @@ def get_plan(
     if (folder / "plan.npz").is_file():
         try:
             plan = Plan.load(folder)
-            plan.check_env(scene.name)
+            plan.check_scene(scene)
             plan.meta["cache_hit"] = True
             return plan
         except ArtifactError:

@@ -4,6 +4,9 @@
 - `states` float64 [T+1, 4, 3]: (x, y, yaw) of hand, target, cube 2, cube 3 (world frame, m / rad)
 - `controls` float64 [T, 3]: the hand's SE(2) velocity (vx, vy, wz) applied from states[t]
 - `durations` float64 [T]: seconds each control is held
+- `env` (str) and `scene_hash` (str, `leaper.scene.scene_hash`) when known: the plan's identity, so
+  a plan.npz copied without its plan.json is still refused for another scene
+- `meta` (str): plan.json's content as JSON, so the sidecar is a convenience, not a requirement
 `plan.json` holds the metadata (env, contact, seed, solved, planning_time_s, goal_distance_m,
 propagations, ...). Both are written to temporary files and renamed, npz last: a folder with a
 `plan.npz` always has a complete plan.
@@ -13,6 +16,7 @@ from __future__ import annotations
 
 import json
 import os
+import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -47,6 +51,15 @@ class Plan:
     def env(self) -> str | None:
         return self.meta.get("env")
 
+    @property
+    def scene_hash(self) -> str | None:
+        return self.meta.get("scene_hash")
+
+    def stamp(self, scene) -> "Plan":
+        """Record which scene the plan is for (name and geometry hash); returns self."""
+        self.meta.update(env=scene.name, scene_hash=scene.hash)
+        return self
+
     def save(self, folder: Path) -> tuple[Path, Path]:
         folder = Path(folder)
         folder.mkdir(parents=True, exist_ok=True)
@@ -55,7 +68,10 @@ class Plan:
         tmp_js.write_text(json.dumps(self.meta, indent=2, default=float) + "\n")
         os.replace(tmp_js, js)
         tmp_npz = npz.with_name(f".plan.tmp{os.getpid()}.npz")
-        np.savez(tmp_npz, states=self.states, controls=self.controls, durations=self.durations)
+        # Strings are saved as numpy unicode arrays, which load with allow_pickle=False.
+        identity = {k: np.str_(self.meta[k]) for k in ("env", "scene_hash") if self.meta.get(k) is not None}
+        np.savez(tmp_npz, states=self.states, controls=self.controls, durations=self.durations,
+                 meta=np.str_(json.dumps(self.meta, default=float)), **identity)
         os.replace(tmp_npz, npz)
         return npz, js
 
@@ -67,23 +83,43 @@ class Plan:
             path = path / "plan.npz"
         if not path.is_file():
             raise ArtifactError(f"no plan at {path}; give the plan.npz written by `leaper plan`")
+        fix = "re-run `leaper plan` (or give another plan.npz)"
         try:
             with np.load(path, allow_pickle=False) as z:
+                if not isinstance(z, np.lib.npyio.NpzFile):
+                    raise ValueError("not an .npz archive")
+                missing = [k for k in ("states", "controls", "durations") if k not in z.files]
+                if missing:
+                    raise ArtifactError(f"{path} is not a plan: it lacks {', '.join(missing)}; {fix}")
                 arrays = {k: z[k] for k in ("states", "controls", "durations")}
-        except (KeyError, ValueError, OSError, EOFError) as exc:
-            raise ArtifactError(f"corrupt plan file {path}: {exc}") from None
+                stored = {k: str(z[k]) for k in ("meta", "env", "scene_hash") if k in z.files}
+        except ArtifactError:
+            raise
+        except (KeyError, ValueError, OSError, EOFError, zipfile.BadZipFile, zipfile.LargeZipFile) as exc:
+            reason = " ".join(str(exc).split()) or type(exc).__name__
+            raise ArtifactError(f"corrupt plan file {path} ({reason[:120]}): truncated or not a plan.npz; {fix}") from None
+        meta = _json(stored.pop("meta"), path) if "meta" in stored else {}
+        meta.update(stored)  # the arrays' own identity wins over the embedded copy
         meta_path = path.with_suffix(".json")
-        meta = {}
-        if meta_path.is_file():
-            try:
-                meta = json.loads(meta_path.read_text())
-            except json.JSONDecodeError as exc:
-                raise ArtifactError(f"corrupt plan metadata {meta_path}: {exc}") from None
+        if meta_path.is_file():  # the sidecar: fuller metadata for plans written before the npz held it
+            sidecar = _json(meta_path.read_text(), meta_path)
+            meta = {**sidecar, **meta}
         return cls(**arrays, meta=meta)
 
     def check_env(self, env_name: str) -> None:
         if self.env is not None and self.env != env_name:
             raise ArtifactError(f"the plan was made for {self.env}, not {env_name}; pass env={self.env} or a plan of {env_name}")
+
+    def check_scene(self, scene, path: str | Path | None = None) -> None:
+        """Refuse a plan of another scene (name or geometry) in one line; an unlabelled plan too."""
+        where = f"plan {path}" if path is not None else "the plan"
+        if self.env is None:
+            raise ArtifactError(f"{where} does not say which scene it is for (no env in plan.npz, no plan.json beside it); "
+                                f"re-run `leaper plan env={scene.name}` to get a labelled plan")
+        self.check_env(scene.name)
+        if self.scene_hash is not None and self.scene_hash != scene.hash:
+            raise ArtifactError(f"{where} was made for another layout of {scene.name} (scene hash {self.scene_hash}, this scene "
+                                f"{scene.hash}): the scene file changed since; re-run `leaper plan` for it")
 
     def reset_state_ids(self, scene) -> list[int]:
         """Indices of the states that are valid MuJoCo reset states of `scene` (contact allowed, no deep
@@ -92,3 +128,13 @@ class Plan:
         if not ids:
             raise ArtifactError(f"none of the plan's {len(self.states)} states is a valid state of scene {scene.name}")
         return ids
+
+
+def _json(text: str, where: Path) -> dict[str, Any]:
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise ArtifactError(f"corrupt plan metadata in {where}: {exc}; re-run `leaper plan`") from None
+    if not isinstance(data, dict):
+        raise ArtifactError(f"corrupt plan metadata in {where}: expected a JSON object; re-run `leaper plan`")
+    return data
