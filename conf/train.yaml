@@ -17,6 +17,7 @@ train:
   checkpoint_every: 500    # write checkpoints/last.pt every this many episodes (and on Ctrl-C)
   record_rollouts: 3       # evaluation rollouts drawn top-down in train.rrd at every evaluation
   torch_threads: 2         # torch intra-op threads (2 = both cores of a CI-like machine; 1 when runs share a machine)
+  device: cpu              # where networks update: cpu | cuda (| cuda:N); envs, replay buffer and evaluation stay on the CPU
   resume: false            # continue the run in this run folder (hydra.run.dir=<it>) from checkpoints/last.pt
   auto_resume: true        # a job whose run folder already has checkpoints/last.pt (a requeued Slurm job) continues from it
   resume_from: null        # or continue from this checkpoint file / run folder (its final or last checkpoint)

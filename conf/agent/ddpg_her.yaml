@@ -15,3 +15,6 @@ random_eps: 0.3            # probability of a uniformly random action
 her_k: 4                   # HER replay goals per real goal: her_ratio = 1 - 1/(1 + k) = 0.8
 norm_clip: 5.0             # normalised observations and goals are clipped to +- norm_clip
 buffer_size: 1000000       # replay capacity in transitions
+update: fused              # how the cycle's gradient steps run, same algorithm either way: fused = one HER sample per
+                           # cycle and a hand-written backward without autograd (ddpg.FusedHERDDPGUpdate, tested to give
+                           # HERDDPGLoss's parameters); torchrl = TorchRL's HERDDPGLoss + autograd per step (the reference)

@@ -5,9 +5,18 @@ networks, Adam, batch 256, polyak 0.95 applied once per cycle, gamma = 1 - 1/T, 
 = a uniformly random action with probability 0.3, else the policy's action plus Gaussian noise of
 std 0.2 (on normalised actions, clipped to [-1, 1]). One departure: the action-L2 weight is 0.05,
 not baselines' 1.0, which makes the policy creep on scenes whose goals are ~1 m away (README).
+
+`update_cycle(buffer, n)` is the cycle's n gradient steps. With `agent.update=fused` (the default)
+it draws the n batches in one HER sample and runs `ddpg.FusedHERDDPGUpdate`; with
+`agent.update=torchrl` it makes n calls of `update(buffer.sample())`, HERDDPGLoss with autograd,
+the reference that the fused path is tested against. Both run on `device` (train.device); the
+replay buffer stays in host memory and batches are moved to the device once per cycle.
 """
 
 from __future__ import annotations
+
+import copy
+import warnings
 
 import torch
 from tensordict import TensorDictBase
@@ -17,8 +26,9 @@ from torchrl.data import Bounded
 from torchrl.modules import AdditiveGaussianModule, EGreedyModule
 from torchrl.objectives import SoftUpdate
 
+from leaper.errors import ConfigError
 from leaper.learning.config import AgentConfig
-from leaper.learning.ddpg import GOAL_N, OBS_N, HERDDPGLoss, make_actor_critic
+from leaper.learning.ddpg import GOAL_N, OBS_N, FusedHERDDPGUpdate, HERDDPGLoss, make_actor_critic
 from leaper.learning.normaliser import RunningNormaliser
 
 
@@ -38,9 +48,26 @@ class NormaliseInputs(nn.Module):
         return self.o_norm(obs), self.g_norm(goal)
 
 
+def torch_device(name: str) -> torch.device:
+    """train.device as a torch.device; a CUDA device on a machine without one is refused in one line."""
+    device = torch.device(name)
+    if device.type == "cuda" and not torch.cuda.is_available():
+        raise ConfigError(f"train.device={name}: CUDA is not available on this machine (train.device=cpu)")
+    return device
+
+
+def interleave(x: torch.Tensor, n: int) -> torch.Tensor:
+    """Rows of one sample of n * B deal round-robin into n batches of B, stacked: batch i gets rows
+    i, i + n, ...: each batch then holds its share of the HER-relabelled rows, which
+    HERReplayBuffer puts first in a sample (~her_ratio of every batch, as n samples of B give)."""
+    return x.reshape(-1, n, *x.shape[1:]).transpose(0, 1).reshape(x.shape)
+
+
 class Agent(nn.Module):
-    def __init__(self, cfg: AgentConfig, obs_dim: int, goal_dim: int, action_dim: int, horizon: int):
+    def __init__(self, cfg: AgentConfig, obs_dim: int, goal_dim: int, action_dim: int, horizon: int,
+                 device: str | torch.device = "cpu"):
         super().__init__()
+        self.device = torch_device(str(device))
         self.cfg = cfg
         self.dims = (obs_dim, goal_dim, action_dim)
         self.gamma = discount(cfg, horizon)
@@ -49,12 +76,16 @@ class Agent(nn.Module):
         self.normalise = TensorDictModule(NormaliseInputs(self.o_norm, self.g_norm), ["observation", "desired_goal"], [OBS_N, GOAL_N])
         self.actor, self.critic = make_actor_critic(obs_dim, goal_dim, action_dim, cfg.hidden, cfg.layers)
         self.loss = HERDDPGLoss(self.actor, self.critic, gamma=self.gamma, action_l2=cfg.action_l2)
+        self.to(self.device)  # before the optimisers and the target updater take the parameters
         self.target_updater = SoftUpdate(self.loss, eps=cfg.polyak)
         self.actor_opt = torch.optim.Adam(self.loss.actor_network_params.values(True, True), lr=cfg.lr_actor, fused=True)
         self.critic_opt = torch.optim.Adam(self.loss.value_network_params.values(True, True), lr=cfg.lr_critic, fused=True)
         spec = Bounded(low=-1.0, high=1.0, shape=(action_dim,))
         self.noise = AdditiveGaussianModule(spec, sigma_init=float(cfg.noise_std), sigma_end=float(cfg.noise_std))
         self.random_action = EGreedyModule(spec, eps_init=float(cfg.random_eps), eps_end=float(cfg.random_eps))
+        self.noise.to(self.device)
+        self.random_action.to(self.device)
+        self.fused = FusedHERDDPGUpdate(self.loss, self.actor_opt, self.critic_opt)
 
     def policy(self, explore: bool) -> TensorDictSequential:
         """The behaviour policy (explore) or the deterministic one, reading observation and desired goal."""
@@ -68,8 +99,34 @@ class Agent(nn.Module):
         self.o_norm.update(transitions.get("observation"))
         self.g_norm.update(torch.cat([transitions.get("desired_goal"), transitions.get(("next", "achieved_goal"))]))
 
+    def update_cycle(self, buffer, n: int) -> dict[str, torch.Tensor]:
+        """The cycle's n gradient steps on relabelled batches from the HER buffer (see module doc);
+        returns the last step's loss outputs."""
+        if self.cfg.update == "torchrl":
+            for _ in range(n):
+                out = self.update(buffer.sample().to(self.device))
+            return out
+        with warnings.catch_warnings():  # the buffer's own batch_size is one batch: "the sample's prevails", as meant
+            warnings.filterwarnings("ignore", "Got conflicting batch_sizes", UserWarning)
+            batches = buffer.sample(n * self.cfg.batch_size)
+        return self.update_fused(batches, n, interleaved=True)
+
+    @torch.no_grad()
+    def update_fused(self, batches: TensorDictBase, n: int, interleaved: bool = False) -> dict[str, torch.Tensor]:
+        """n gradient steps of `FusedHERDDPGUpdate` on n batches stacked batch after batch, or on one
+        sample of n * B whose rows `interleave` deals into the n batches."""
+        def get(key, norm=None):
+            x = batches.get(key).to(self.device, non_blocking=True)
+            x = interleave(x, n) if interleaved else x
+            return norm(x) if norm is not None else x
+
+        not_terminated = (~get(("next", "terminated"))).float()
+        return self.fused(get("observation", self.o_norm), get("desired_goal", self.g_norm), get("action").float(),
+                          get(("next", "reward")).float(), not_terminated, get(("next", "observation"), self.o_norm),
+                          get(("next", "desired_goal"), self.g_norm), n)
+
     def update(self, batch: TensorDictBase) -> dict[str, float]:
-        """One gradient step of actor and critic on a (relabelled) batch."""
+        """One gradient step of actor and critic on a (relabelled) batch: HERDDPGLoss and autograd."""
         with torch.no_grad():
             self.normalise(batch)
             self.normalise(batch.get("next"))
@@ -83,6 +140,14 @@ class Agent(nn.Module):
 
     def update_targets(self) -> None:
         self.target_updater.step()
+
+    def policy_modules(self) -> tuple[nn.Module, nn.Module, nn.Module]:
+        """(actor, observation normaliser, goal normaliser) in host memory for a `PolicyNet`: the
+        agent's own modules on the CPU (they share its weights), copies of them on another device."""
+        mods = (self.actor.module, self.o_norm, self.g_norm)
+        if self.device.type == "cpu":
+            return mods
+        return tuple(copy.deepcopy(m).to("cpu") for m in mods)
 
     def checkpoint_state(self) -> dict:
         return {

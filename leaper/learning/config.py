@@ -47,6 +47,9 @@ class AgentConfig:
     her_k: int = 4
     norm_clip: float = 5.0
     buffer_size: int = 1_000_000
+    # fused: the cycle's updates in one call without autograd (ddpg.FusedHERDDPGUpdate); torchrl: HERDDPGLoss
+    # with autograd, one call per update (the reference the fused path is tested against). Same algorithm.
+    update: str = "fused"
 
     def validate(self) -> "AgentConfig":
         for key in ("hidden", "layers", "batch_size", "buffer_size"):
@@ -62,6 +65,8 @@ class AgentConfig:
                 raise ConfigError(f"agent.{key}={getattr(self, key)}: must be in [0, 1]")
         if self.her_k < 0:
             raise ConfigError(f"agent.her_k={self.her_k}: must be >= 0")
+        if self.update not in ("fused", "torchrl"):
+            raise ConfigError(f"agent.update={self.update}: must be fused or torchrl")
         return self
 
 
@@ -77,6 +82,7 @@ class TrainConfig:
     checkpoint_every: int = 500
     record_rollouts: int = 3
     torch_threads: int = 2
+    device: str = "cpu"  # where the networks live and update: cpu | cuda (| cuda:N); envs and replay stay on the host
     resume: bool = False
     resume_from: str | None = None
     # A job that finds checkpoints/last.pt in its own run folder (a preempted Slurm job requeued by
@@ -89,6 +95,8 @@ class TrainConfig:
                     "final_eval_episodes", "checkpoint_every", "torch_threads"):
             if getattr(self, key) < 1:
                 raise ConfigError(f"train.{key}={getattr(self, key)}: must be a positive integer")
+        if self.device.split(":")[0] not in ("cpu", "cuda"):
+            raise ConfigError(f"train.device={self.device}: must be cpu or cuda (or cuda:N)")
         if self.record_rollouts < 0:
             raise ConfigError(f"train.record_rollouts={self.record_rollouts}: must be >= 0")
         return self

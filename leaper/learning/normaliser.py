@@ -25,7 +25,7 @@ class RunningNormaliser(nn.Module):
 
     @torch.no_grad()
     def update(self, x: torch.Tensor) -> None:
-        x = x.reshape(-1, self.total.shape[0]).to(torch.float64)
+        x = x.reshape(-1, self.total.shape[0]).to(self.total.device, torch.float64)  # data may come from host memory
         self.count += x.shape[0]
         self.total += x.sum(0)
         self.total_sq += (x * x).sum(0)

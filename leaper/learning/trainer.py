@@ -53,7 +53,7 @@ class Trainer:
         self.env, self.eval_env, self.cfg, self.seed = env, eval_env, train_cfg, seed
         self.callbacks = list(callbacks)
         self.reset_distribution = reset_distribution
-        self.agent = Agent(agent_cfg, env.obs_dim, env.goal_dim, env.action_dim, env.horizon)
+        self.agent = Agent(agent_cfg, env.obs_dim, env.goal_dim, env.action_dim, env.horizon, device=train_cfg.device)
         self.buffer = make_her_buffer(env.compute_reward, agent_cfg.buffer_size, agent_cfg.batch_size, agent_cfg.her_k)
         # Its own stream for reset-source draws, independent of the envs' (seeded by the caller).
         self.tenv = GoalEnvTorchRL(env, reset_distribution, seed=np.random.SeedSequence([seed, 0x5EED]))
@@ -71,6 +71,7 @@ class Trainer:
         # cycle depends only on the RNG states at its start (what a checkpoint stores).
         self.collector = Collector(self.tenv, self.agent.policy(explore=True), frames_per_batch=env.num_envs * env.horizon,
                                    total_frames=-1, reset_at_each_iter=True, trust_policy=True,
+                                   policy_device=self.agent.device, env_device="cpu", storing_device="cpu",
                                    auto_register_policy_transforms=False)
         self._set_rng_state(rng0)
         self._batches = iter(self.collector)
@@ -93,8 +94,7 @@ class Trainer:
             self.buffer.extend(transitions)
             self.agent.update_normalisers(transitions)
             t2 = time.perf_counter()
-            for _ in range(self.cfg.updates_per_cycle):
-                out = self.agent.update(self.buffer.sample())
+            out = self.agent.update_cycle(self.buffer, self.cfg.updates_per_cycle)  # agent.update: fused | torchrl
             self.agent.update_targets()
             c["collect_s"] += t2 - t1
             c["update_s"] += time.perf_counter() - t2
@@ -148,7 +148,7 @@ class Trainer:
     def policy(self) -> Policy:
         """The current deterministic policy (shares the agent's weights and normalisers)."""
         a = self.agent
-        return Policy(PolicyNet(a.actor.module, a.o_norm, a.g_norm, self.env.action_high), self.meta)
+        return Policy(PolicyNet(*a.policy_modules(), self.env.action_high), self.meta)
 
     def evaluate(self, episodes: int, record: int = 0) -> EvalResult:
         return evaluate(self.eval_env, self.policy().act, episodes, record)
