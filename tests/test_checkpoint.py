@@ -45,14 +45,22 @@ def test_resume_in_process_equals_uninterrupted(tmp_path):
 
 
 def test_checkpoint_is_loaded_weights_only(tmp_path):
+    marker = tmp_path / "pwned"
+
     class Evil:
         def __reduce__(self):
-            return (os.system, ("echo pwned",))
+            return (os.system, (f"touch {marker}",))
 
     path = tmp_path / "evil.pt"
     torch.save({"format": "leaper-ddpg-her/1", "x": Evil()}, path)
-    with pytest.raises(ArtifactError, match="corrupt or unreadable checkpoint"):
+    with pytest.raises(ArtifactError, match="unsafe checkpoint") as e:
         read_checkpoint(path)
+    assert not marker.exists()  # the pickled code never ran
+    msg = str(e.value)
+    assert "\n" not in msg and "GLOBAL posix.system" in msg
+    # torch's advice is quoted whole, never cut before its warning (cut, it read like advice to disable the check)
+    assert "weights_only=False will likely succeed, but it can result in arbitrary code execution; do it only if you got " \
+           "the file from a trusted source" in msg
 
 
 def test_corrupt_and_mismatched_checkpoints_fail_with_one_line(tmp_path):
@@ -69,6 +77,23 @@ def test_corrupt_and_mismatched_checkpoints_fail_with_one_line(tmp_path):
     (tmp_path / "notes.pt").write_text("hello")
     with pytest.raises(ArtifactError):
         trainer.load(tmp_path / "notes.pt")
+
+
+def test_a_checkpoint_records_and_checks_its_scene(tmp_path, scene1, scene2):
+    from dataclasses import asdict
+
+    from leaper.learning.checkpoint import check_scene, checkpoint_identity
+    from tests.conftest import load_scene
+
+    path = write_checkpoint(tmp_path / "env2.pt", {"meta": {"env": "env2", "config": {"env": asdict(scene2.config)}}})
+    ckpt = read_checkpoint(path, mmap=True)
+    assert ckpt["meta"]["scene_hash"] == scene2.hash  # written into the file, not only derivable
+    assert checkpoint_identity({"meta": {"env": "env2", "config": {"env": asdict(scene2.config)}}}) == ("env2", scene2.hash)
+    check_scene(ckpt, load_scene("env2", ["env.randomisation.enabled=false"]), path)  # other physics: the same scene
+    with pytest.raises(ArtifactError, match="was trained on env2, not env1; pass env=env2"):
+        check_scene(ckpt, scene1, path)
+    with pytest.raises(ArtifactError, match="another layout of env2"):
+        check_scene(ckpt, load_scene("env2", ["env.goal.position=[0.5,0.66]"]), path)
 
 
 # --- the real thing: `leaper train`, SIGKILL, `train.resume=true` ------------------------------------

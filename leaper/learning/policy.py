@@ -3,7 +3,8 @@
 `load_policy(path)` accepts a run folder (it takes `checkpoints/final.pt`, else `checkpoints/last.pt`)
 or a checkpoint file, and returns a `Policy` whose normalisers are inside, so evaluation and export
 need nothing else. `export_onnx` writes the same function (normalisers, actor, action scaling) as
-an ONNX graph for use outside Python training code.
+an ONNX graph for use outside Python training code; the graph's metadata records the scene it was
+trained on (`env`, `scene_hash`), as the checkpoint's `meta` does.
 """
 
 from __future__ import annotations
@@ -109,4 +110,21 @@ def export_onnx(policy: Policy, path: str | Path) -> Path:
             dynamic_axes={"observation": {0: "batch"}, "desired_goal": {0: "batch"}, "action": {0: "batch"}},
             dynamo=False,
         )
+        _label_onnx(tmp, policy.meta)
     return path
+
+
+def _label_onnx(path: Path, meta: dict) -> None:
+    """Write env and scene_hash into the ONNX file's metadata_props (skipped without the onnx package)."""
+    try:
+        import onnx
+    except ImportError:
+        return
+    from leaper.learning.checkpoint import checkpoint_identity
+
+    env, digest = checkpoint_identity({"meta": meta})
+    model = onnx.load(str(path))
+    for key, value in (("leaper_format", "policy/1"), ("env", env), ("scene_hash", digest)):
+        if value is not None:
+            model.metadata_props.add(key=key, value=str(value))
+    onnx.save(model, str(path))
