@@ -6,16 +6,38 @@ Examples:
   leaper eval env=env2 controller=policy checkpoint=outputs/train/<date>/<time>
 """
 
-from leaper.cli.common import INFO_FLAGS, _job_overrides, compose_typed, fail, hydra_command
+import sys
+
+from leaper.cli.common import hydra_command
 from leaper.config import EvalCommand
-from leaper.errors import LeaperError
+
+
+def check(cfg: EvalCommand) -> None:
+    """Input errors of one job, raised before Hydra makes a run folder (not in EvalCommand.validate:
+    composing the bare config, which names no checkpoint, must work)."""
+    from leaper.cli.inputs import check_checkpoint, check_plan
+    from leaper.evaluation import check_inputs
+
+    check_inputs(cfg)
+    if cfg.controller.name == "policy":
+        check_checkpoint(cfg.checkpoint, cfg.env)
+    if cfg.plan is not None:
+        check_plan(cfg.plan, cfg.env)
 
 
 def work(cfg: EvalCommand, run_dir):
     from leaper.evaluation import run_eval
 
+    # eval.randomise / eval.obs_noise follow env.randomisation.enabled / env.obs_noise.enabled (conf/eval.yaml);
+    # when one was set to differ, the eval.* key wins for this evaluation, and that is said.
+    for key, value, env_key, env_value in (("eval.randomise", cfg.eval.randomise, "env.randomisation.enabled", cfg.env.randomisation.enabled),
+                                           ("eval.obs_noise", cfg.eval.obs_noise, "env.obs_noise.enabled", cfg.env.obs_noise.enabled)):
+        if value != env_value:
+            print(f"leaper eval: {key}={str(value).lower()} overrides {env_key}={str(env_value).lower()} for this evaluation",
+                  file=sys.stderr)
     r = run_eval(cfg, run_dir)
-    print(f"leaper eval: {r.controller} on {r.env}: success {r.successes}/{r.episodes} = {r.success_rate:.2f} "
+    physics = "randomised" if r.settings["randomise"] else "nominal"
+    print(f"leaper eval: {r.controller} on {r.env} ({physics} physics): success {r.successes}/{r.episodes} = {r.success_rate:.2f} "
           f"(90% CI {r.ci90_low:.2f}-{r.ci90_high:.2f}), mean final distance {r.mean_final_distance:.3f} m -> {run_dir}/eval.json")
     if cfg.eval.start == "plan":
         rows = r.by_start_index()
@@ -25,20 +47,4 @@ def work(cfg: EvalCommand, run_dir):
     return r.success_rate
 
 
-_hydra_main = hydra_command("eval", EvalCommand, work)
-
-
-def main(argv: list[str]) -> None:
-    # The inputs of every job (checkpoint, plan and its env) are checked before Hydra makes a run
-    # folder; this is not in EvalCommand.validate because composing the bare config must work.
-    if not any(a in INFO_FLAGS for a in argv):
-        from leaper.evaluation import check_inputs
-
-        try:
-            for job in _job_overrides(argv):
-                check_inputs(compose_typed("eval", EvalCommand, job))
-        except LeaperError as exc:
-            fail("eval", exc)
-        except Exception:
-            pass  # override syntax errors: reported by hydra_command's own validation below
-    _hydra_main(argv)
+main = hydra_command("eval", EvalCommand, work, check=check)

@@ -7,8 +7,9 @@ defaults:
 eval:
   episodes: 100            # evaluation episodes
   num_envs: 8              # environments stepped as a batch
-  randomise: true          # randomised physics as in training (env.randomisation)
-  obs_noise: false         # add the env's observation noise
+  randomise: ${env.randomisation.enabled}  # randomised physics: follows env.randomisation.enabled (one knob); set
+                           # eval.randomise=true|false to override it for this evaluation (leaper eval says so)
+  obs_noise: ${env.obs_noise.enabled}      # observation noise: follows env.obs_noise.enabled; eval.obs_noise overrides it
   action_delay: 0          # apply each action this many control steps late (robustness beyond the paper)
   record_episodes: 100     # at most this many episodes are drawn in eval.rrd and written to rollouts.mcap
   start: S                 # S: episodes start from the task's start distribution (the paper's test). plan: episode i

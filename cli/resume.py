@@ -1,0 +1,105 @@
+"""`leaper train train.resume=true hydra.run.dir=<run> [overrides]`: continue a run with its own config.
+
+The run's saved job config (`.hydra/config.yaml`, or the latest `.hydra/resume-<k>/config.yaml` of
+an earlier resume) becomes the primary config, through Hydra's own mechanisms (`--config-dir` and
+`--config-name`), so only the overrides given now change anything; what they change is printed.
+Hydra writes this attempt's config to `.hydra/resume-<k>/`, and the original `.hydra/config.yaml`
+stays as it was.
+"""
+
+from __future__ import annotations
+
+import atexit
+import shutil
+import sys
+import tempfile
+from dataclasses import asdict
+from pathlib import Path
+
+from leaper.errors import ArtifactError, ConfigError
+
+RESUMED_CONFIG = "resumed_run"
+
+
+def _overrides(argv: list[str]):
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    try:
+        return OverridesParser.create().parse_overrides([a for a in argv if not a.startswith("-")])
+    except Exception:
+        return None  # the normal validation reports the syntax error
+
+
+def saved_config(run: Path) -> Path:
+    """The config the run last ran with: its latest resume's, else the original `.hydra/config.yaml`."""
+    resumes = sorted((run / ".hydra").glob("resume-*/config.yaml"), key=lambda p: int(p.parent.name.split("-")[1]))
+    return resumes[-1] if resumes else run / ".hydra" / "config.yaml"
+
+
+def resume_argv(argv: list[str]) -> list[str]:
+    """argv unchanged unless it resumes one run; then argv that composes from the run's saved config."""
+    if "-m" in argv or "--multirun" in argv or any(a.startswith(("--help", "-h", "--cfg", "-c", "--info")) for a in argv):
+        return argv
+    parsed = _overrides(argv)
+    if parsed is None:
+        return argv
+    values = {o.key_or_group: o.value() for o in parsed if not o.is_sweep_override()}
+    if values.get("train.resume") is not True:
+        return argv
+    if "hydra.run.dir" not in values:
+        raise ConfigError("train.resume=true needs hydra.run.dir=<the run folder to continue>")
+    run = Path(str(values["hydra.run.dir"]))
+    config = saved_config(run)
+    if not (run / "checkpoints" / "last.pt").is_file():
+        raise ArtifactError(f"train.resume=true but {run / 'checkpoints' / 'last.pt'} does not exist; "
+                            "pass hydra.run.dir=<the run folder to continue>")
+    if not config.is_file():
+        raise ArtifactError(f"train.resume=true: {config} is missing, so the run's own settings are unknown; "
+                            "start a new run with train.resume_from=<its checkpoints/last.pt> and the settings you want")
+    from omegaconf import OmegaConf
+
+    saved = OmegaConf.load(config)
+    kept = []
+    for o in parsed:
+        key = o.key_or_group
+        if key.startswith("hydra") and key != "hydra.run.dir":
+            continue
+        node = OmegaConf.select(saved, key.lstrip("+~"), default=None)
+        if "." not in key and OmegaConf.is_dict(node):  # env=env2, reset=her: a config group
+            raise ConfigError(f"{o.input_line}: a resumed run keeps its config groups ({key} is one); override single keys "
+                              f"(e.g. train.episodes=...) or start a new run")
+        if key != "hydra.run.dir":
+            kept.append(o.input_line)
+    folder = Path(tempfile.mkdtemp(prefix="leaper-resume-"))
+    atexit.register(shutil.rmtree, folder, ignore_errors=True)
+    shutil.copyfile(config, folder / f"{RESUMED_CONFIG}.yaml")
+    k = 1 + max((int(p.name.split("-")[1]) for p in (run / ".hydra").glob("resume-*") if p.name.split("-")[1].isdigit()), default=0)
+    new = ["--config-dir", str(folder), "--config-name", RESUMED_CONFIG, f"hydra.run.dir={run}",
+           f"hydra.output_subdir=.hydra/resume-{k}", "hydra.job.name=train", *kept]
+    report_changes(run, config, new)
+    return new
+
+
+def report_changes(run: Path, config: Path, argv: list[str]) -> None:
+    """Print which settings the resume changes against the saved config."""
+    from omegaconf import OmegaConf
+
+    from leaper.cli.common import typed_jobs
+    from leaper.config import TrainCommand, to_typed
+
+    before = _flat(asdict(to_typed(OmegaConf.load(config), TrainCommand)))
+    after = _flat(asdict(typed_jobs("train", TrainCommand, argv)[0]))
+    changed = [f"{k} {before.get(k)!r} -> {after.get(k)!r}" for k in sorted(before.keys() | after.keys())
+               if before.get(k) != after.get(k) and k != "train.resume"]
+    print(f"leaper train: resuming {run} with its saved config ({config.relative_to(run)}, kept as it is); "
+          + (f"changed: {', '.join(changed)}" if changed else "no setting changed"), file=sys.stderr)
+
+
+def _flat(d: dict, prefix: str = "") -> dict:
+    out = {}
+    for k, v in d.items():
+        if isinstance(v, dict):
+            out.update(_flat(v, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = v
+    return out
