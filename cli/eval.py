@@ -25,16 +25,20 @@ def check(cfg: EvalCommand) -> None:
         check_plan(cfg.plan, cfg.env)
 
 
+def knob_notes(cfg: EvalCommand) -> list[str]:
+    """eval.randomise / eval.obs_noise follow env.randomisation.enabled / env.obs_noise.enabled (conf/eval.yaml);
+    one set to differ wins for this evaluation, and that is said rather than silently applied."""
+    pairs = (("eval.randomise", cfg.eval.randomise, "env.randomisation.enabled", cfg.env.randomisation.enabled),
+             ("eval.obs_noise", cfg.eval.obs_noise, "env.obs_noise.enabled", cfg.env.obs_noise.enabled))
+    return [f"{key}={str(v).lower()} overrides {env_key}={str(env_v).lower()} for this evaluation"
+            for key, v, env_key, env_v in pairs if v != env_v]
+
+
 def work(cfg: EvalCommand, run_dir):
     from leaper.evaluation import run_eval
 
-    # eval.randomise / eval.obs_noise follow env.randomisation.enabled / env.obs_noise.enabled (conf/eval.yaml);
-    # when one was set to differ, the eval.* key wins for this evaluation, and that is said.
-    for key, value, env_key, env_value in (("eval.randomise", cfg.eval.randomise, "env.randomisation.enabled", cfg.env.randomisation.enabled),
-                                           ("eval.obs_noise", cfg.eval.obs_noise, "env.obs_noise.enabled", cfg.env.obs_noise.enabled)):
-        if value != env_value:
-            print(f"leaper eval: {key}={str(value).lower()} overrides {env_key}={str(env_value).lower()} for this evaluation",
-                  file=sys.stderr)
+    for note in knob_notes(cfg):
+        print(f"leaper eval: {note}", file=sys.stderr)
     r = run_eval(cfg, run_dir)
     physics = "randomised" if r.settings["randomise"] else "nominal"
     print(f"leaper eval: {r.controller} on {r.env} ({physics} physics): success {r.successes}/{r.episodes} = {r.success_rate:.2f} "
