@@ -48,7 +48,8 @@ def test_plan_replays_within_1mm_and_ends_in_the_goal(scenes, env, contact, algo
     assert np.all(np.abs(plan.controls) <= scene.action_limits + 1e-12)
     for key in ("env", "contact", "seed", "solved", "planning_time_s", "goal_distance_m", "propagations", "algorithm", "content_hash"):
         assert key in plan.meta
-    assert plan.meta["goal_distance_m"] <= scene.goal_radius
+    assert plan.meta["goal_distance_m"] <= cfg.goal_fraction * scene.goal_radius  # well inside the disc
+    assert len(plan) <= plan.meta["steps_searched"]
     # another contact model does not reproduce the plan: the replay really uses the model
     if contact == "weld":
         other = replay(scene, plan, "quasistatic")
@@ -111,3 +112,28 @@ def test_planner_kpiece_group_selects_kpiece_with_every_other_key_of_pcrrt():
     default = compose_typed("plan", PlanCommand, []).planner
     assert (kp.algorithm, kp.contact, default.algorithm) == ("kpiece", "weld", "rrt")
     assert replace(kp, algorithm="rrt", contact=default.contact) == default
+
+
+def test_shortcut_removes_a_transit_detour_and_keeps_the_pushes(scenes):
+    """A plan with a 10-step detour of the hand in front of it comes back no longer than the plan
+    itself, replays exactly from x_I and still ends inside the planner's goal."""
+    from leaper.planning.physics import PushingModel
+    from leaper.planning.rollout import rollout
+    from leaper.planning.shortcut import shortcut
+
+    scene = scenes["env1"]
+    cfg = PlannerConfig(contact="weld", time_limit=LIMIT)
+    plan, _ = plan_scene(scene, cfg, 0)
+    model = PushingModel(scene, "weld", cfg.substeps, cfg.clearance)
+    detour = np.array([[-0.2, 0.0, 0.0]] * 5 + [[0.2, 0.0, 0.0]] * 5)
+    controls = np.concatenate([detour, plan.controls])
+    states, invalid = rollout(model, scene.x_I, controls, np.ones(len(controls), dtype=int), scene.control_dt)
+    assert not invalid and len(controls) == len(plan) + 10
+    short_states, short_controls = shortcut(model, scene, states, controls, cfg.goal_fraction * scene.goal_radius)
+    assert len(short_controls) <= len(plan)
+    replayed, invalid = rollout(model, scene.x_I, short_controls, np.ones(len(short_controls), dtype=int), scene.control_dt)
+    assert not invalid
+    np.testing.assert_array_equal(replayed, short_states)
+    assert scene.goal_distance(short_states[-1].reshape(4, 3)) <= cfg.goal_fraction * scene.goal_radius
+    assert np.all(np.abs(short_controls) <= scene.action_limits + 1e-9)
+    assert plan.meta["steps_searched"] >= len(plan)

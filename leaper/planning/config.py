@@ -16,7 +16,9 @@ class PlannerConfig:
     algorithm: str = "rrt"
     time_limit: float = 60.0
     goal_bias: float = 0.05
-    goal_fraction: float = 1.0
+    goal_fraction: float = 0.5
+    clearance: float = 0.02
+    shortcut: bool = True
     min_control_steps: int = 1
     max_control_steps: int = 10
     substeps: int = 10
@@ -38,6 +40,8 @@ class PlannerConfig:
             raise ConfigError(f"planner.goal_bias={self.goal_bias}: must be in [0, 1]")
         if not 0 < self.goal_fraction <= 1:
             raise ConfigError(f"planner.goal_fraction={self.goal_fraction}: must be in (0, 1] (a fraction of env.goal.radius)")
+        if not 0 <= self.clearance < 0.5:
+            raise ConfigError(f"planner.clearance={self.clearance}: must be a distance in metres in [0, 0.5) (0 = touching walls allowed)")
         if not 1 <= self.min_control_steps <= self.max_control_steps:
             raise ConfigError("planner.min_control_steps must be >= 1 and <= planner.max_control_steps")
         if self.substeps < 1:

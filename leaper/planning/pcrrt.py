@@ -27,6 +27,7 @@ from leaper.planning.config import PlannerConfig
 from leaper.planning.physics import PushingModel
 from leaper.planning.plan import Plan
 from leaper.planning.rollout import rollout
+from leaper.planning.shortcut import shortcut
 from leaper.scene import Scene
 
 REPLAY_TOL = 1e-3  # metres: a plan whose replay from x_I strays further than this from OMPL's knots is refused
@@ -67,12 +68,17 @@ def plan_scene(
     search-tree edges in the stats (for plan.rrd).
     """
     cfg = planner_cfg.validate()
+    start_problem = PushingModel(scene, cfg.contact, cfg.substeps, cfg.clearance).problem(list(scene.x_I.reshape(-1)))
+    if start_problem is not None:
+        raise PlanningFailed(f"the start configuration x_I of {scene.name} is invalid for the planner: {start_problem} "
+                             f"(planner.clearance={cfg.clearance:g} m); move the bodies in the scene file or lower planner.clearance")
     t0 = time.perf_counter()
     # planner.attempts: RRT's first solution is one random path, and its length varies a lot with the
     # seed (Env 2, seeds 0-2: 237, 53, 104 steps); with attempts > 1 the plan with the fewest steps
     # is kept. Times and propagations below are totals over the attempts: the cost of this plan.
     results = [(s, _search_in_child(scene, cfg, s, progress, tree_max)) for s in attempt_seeds(seed, cfg.attempts)]
-    attempt_steps = [int(np.sum(r.steps)) if r.solved else None for _, r in results]
+    plans = [expand(scene, cfg, r) if r.solved else None for _, r in results]  # shortcut, when on, before comparing
+    attempt_steps = [len(p) if p is not None else None for p in plans]
     solved = [k for k, n in enumerate(attempt_steps) if n is not None]  # min() keeps the first of equals
     chosen = (min(solved, key=lambda k: attempt_steps[k]) if solved
               else min(range(len(results)), key=lambda k: results[k][1].best_goal_distance_m))
@@ -100,7 +106,7 @@ def plan_scene(
             f"{cfg.time_limit:g} s: best goal distance {result.best_goal_distance_m:.3f} m "
             f"(needs <= {cfg.goal_fraction * scene.goal_radius:.3f}); raise planner.time_limit or try planner.algorithm=kpiece"
         )
-    plan = expand(scene, cfg, result)
+    plan = plans[chosen]
     plan.meta.update(
         env=scene.name,
         contact=cfg.contact,
@@ -126,13 +132,26 @@ def plan_scene(
 
 def expand(scene: Scene, cfg: PlannerConfig, result) -> Plan:
     """OMPL's knots and k-step controls -> one control per step, checked by replay from x_I."""
-    model = PushingModel(scene, cfg.contact, cfg.substeps)
+    model = PushingModel(scene, cfg.contact, cfg.substeps, cfg.clearance)
     dt = scene.control_dt
     states, invalid = rollout(model, scene.x_I, result.controls, result.steps, dt)
     ends = np.concatenate([[0], np.cumsum(result.steps)])
     deviation = float(np.max(np.abs(states[ends] - result.knots))) if len(result.knots) else np.inf
-    states = states.reshape(-1, 4, 3)
     problems = [f"the replay leaves OMPL's knots by {deviation * 1000:.3f} mm"] if not deviation <= REPLAY_TOL else []
+    _check(scene, states, invalid, problems)
+    controls = np.repeat(result.controls, result.steps, axis=0)
+    meta = {"replay_deviation_m": deviation, "steps_searched": len(controls)}
+    if cfg.shortcut:
+        states, controls = shortcut(model, scene, states, controls, cfg.goal_fraction * scene.goal_radius)
+        replayed, invalid = rollout(model, scene.x_I, controls, np.ones(len(controls), dtype=int), dt)
+        gap = float(np.max(np.abs(replayed - states)))
+        _check(scene, replayed, invalid, [f"the shortcut plan's replay differs by {gap:.3g} m"] if gap > 0 else [])
+    return Plan(states=states.reshape(-1, 4, 3), controls=controls, durations=np.full(len(controls), dt), meta=meta)
+
+
+def _check(scene: Scene, flat_states: np.ndarray, invalid: list[int], problems: list[str]) -> None:
+    """A replayed plan must stay valid for the scene and end in the goal; else it is a planner bug."""
+    states = flat_states.reshape(-1, 4, 3)
     if invalid:
         problems.append(f"the replay meets an invalid state at step {invalid[0]}")
     bad = next((t for t, s in enumerate(states) if scene.state_problem(s) is not None), None)
@@ -142,8 +161,6 @@ def expand(scene: Scene, cfg: PlannerConfig, result) -> Plan:
         problems.append(f"the replay ends {scene.goal_distance(states[-1]):.3f} m from the goal")
     if problems:  # a planner bug, not a user error: keep the traceback
         raise RuntimeError("PC-RRT produced a plan that does not check out: " + "; ".join(problems))
-    controls = np.repeat(result.controls, result.steps, axis=0)
-    return Plan(states=states, controls=controls, durations=np.full(len(controls), dt), meta={"replay_deviation_m": deviation})
 
 
 def content_hash(plan: Plan) -> str:

@@ -75,7 +75,7 @@ class PushingModel:
     Python floats because this runs ~10^4 times per second inside OMPL's callbacks.
     """
 
-    def __init__(self, scene: Scene, contact: str, substeps: int):
+    def __init__(self, scene: Scene, contact: str, substeps: int, clearance: float = 0.0):
         c = scene.config
         self.scene = scene
         self.contact = contact
@@ -120,7 +120,14 @@ class PushingModel:
         self._q_reach_hand = [pymunk.Poly(None, b, radius=self.reach_inflation) for b in self.hand_boxes]
         self._q_reach_target = pymunk.Poly(None, self.cube_verts, radius=self.reach_inflation)
         self._q_walls = [pymunk.Poly(None, w) for w in self.wall_verts]
-        for q in self._q_walls:
+        # planner.clearance: cubes must stay this far from every wall (walls inflated by a rounded
+        # margin of that radius, so the test is the exact Euclidean distance). A plan that slides
+        # the target along a wall relies on that wall's friction, which the 2-D model knows only
+        # nominally; MuJoCo under randomised physics then often sticks there. The hand may touch
+        # walls: it is velocity-servoed and does not depend on sliding.
+        self.clearance = float(clearance)
+        self._q_walls_clear = [pymunk.Poly(None, w, radius=self.clearance) for w in self.wall_verts] if clearance > 0 else self._q_walls
+        for q in {*self._q_walls, *self._q_walls_clear}:
             q.update(pymunk.Transform.identity())
 
     # --- geometry ----------------------------------------------------------------------------
@@ -165,9 +172,11 @@ class PushingModel:
 
         for i in bodies:
             px, py = state[3 * i], state[3 * i + 1]
-            for q, (wx, wy, c, sn, hx, hy) in zip(self._q_walls, self.wall_frames):
-                if box_distance(px - wx, py - wy, c, sn, hx, hy) < radius[i] and any(self._penetrates(a, q) for a in posed(i)):
-                    return f"{'hand' if i == 0 else 'a cube'} in a wall"
+            margin = 0.0 if i == 0 else self.clearance
+            walls = self._q_walls if i == 0 else self._q_walls_clear
+            for q, (wx, wy, c, sn, hx, hy) in zip(walls, self.wall_frames):
+                if box_distance(px - wx, py - wy, c, sn, hx, hy) < radius[i] + margin and any(self._penetrates(a, q) for a in posed(i)):
+                    return "hand in a wall" if i == 0 else ("a cube in a wall" if margin == 0 else "a cube within planner.clearance of a wall")
             for j in range(4):
                 if j == i or (j in bodies and j < i):
                     continue  # each pair once
