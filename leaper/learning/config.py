@@ -18,8 +18,23 @@ class ResetConfig:
     plan: str | None = None  # path to a plan.npz; None = plan (or reuse the cached plan) before training
     uniform: float = 0.0  # probability of a uniform state U (CartPole study)
     optimal: float = 0.0  # probability of a state of the optimal visitation distribution O (CartPole study)
+    # Which plan state a planned reset uses (leaper/learning/curriculum.py): uniform (Algorithm 1) or frontier.
+    plan_sampling: str = "uniform"
+    frontier_floor: float = 0.2  # frontier: share of the plan draws that stays uniform over all states
+    frontier_bandwidth: float = 3.0  # frontier: Gaussian smoothing of the success estimates, in plan states
+    frontier_memory: float = 500.0  # forgetting of the estimates: 1 - 1/memory per plan episode
 
     def validate(self) -> "ResetConfig":
+        from leaper.learning.curriculum import PLAN_SAMPLING
+
+        if self.plan_sampling not in PLAN_SAMPLING:
+            raise ConfigError(f"reset.plan_sampling={self.plan_sampling!r}: must be one of {', '.join(PLAN_SAMPLING)}")
+        if not 0 < self.frontier_floor <= 1:
+            raise ConfigError(f"reset.frontier_floor={self.frontier_floor}: must be in (0, 1] (0 would starve plan states)")
+        if self.frontier_bandwidth < 0:
+            raise ConfigError(f"reset.frontier_bandwidth={self.frontier_bandwidth}: must be >= 0 plan states")
+        if not self.frontier_memory >= 1:
+            raise ConfigError(f"reset.frontier_memory={self.frontier_memory}: must be >= 1 episodes")
         for key in ("alpha", "uniform", "optimal"):
             v = getattr(self, key)
             if not 0.0 <= v <= 1.0:

@@ -4,9 +4,10 @@ Algorithm 1 draws each episode's initial state s_0 from the plan xi_P with proba
 from the task's start distribution S otherwise. The CartPole study of the paper mixes S with a
 uniform distribution U and the optimal state-visitation distribution O (its Lambda^{A=a}_{B,C}
 notation is a set of weights over these sources). `ResetDistribution` is that one mixture: named
-sources, each either a sampler `f(rng, n) -> states [n, *state_shape]` or an array of states drawn
-uniformly (a plan), with probabilities. Only the initial state changes: the desired goal stays the
-task's goal.
+sources, each either a sampler `f(rng, n) -> states [n, *state_shape]`, an array of states drawn
+uniformly, or an indexed source of fixed states (`curriculum.PlanStateSampler`: the plan, drawn
+uniformly or by the frontier curriculum, told how each episode from it ended), with probabilities.
+Only the initial state changes: the desired goal stays the task's goal.
 """
 
 from __future__ import annotations
@@ -64,6 +65,7 @@ class ResetDistribution:
         self.names: list[str] = list(sources)
         self.weights = np.array([w[k] for k in self.names]) / total
         self._samplers = [uniform_over(s) if isinstance(s, np.ndarray) else s for s in sources.values()]
+        self._indexed = [s if hasattr(s, "sample_indices") else None for s in sources.values()]
 
     @classmethod
     def from_config(
@@ -75,6 +77,10 @@ class ResetDistribution:
         optimal: Source | None = None,
     ) -> "ResetDistribution":
         """The mixture of `reset.*`: plan alpha, U `uniform`, O `optimal`, and S the rest."""
+        if isinstance(plan, np.ndarray):
+            from leaper.learning.curriculum import PlanStateSampler
+
+            plan = PlanStateSampler(plan, cfg.plan_sampling, cfg.frontier_floor, cfg.frontier_bandwidth, cfg.frontier_memory)
         weights = {PLAN: cfg.alpha, UNIFORM: cfg.uniform, OPTIMAL: cfg.optimal}
         weights[START] = max(0.0, 1.0 - sum(weights.values()))
         sources = {START: start, PLAN: plan, UNIFORM: uniform, OPTIMAL: optimal}
@@ -92,17 +98,38 @@ class ResetDistribution:
 
     def sample(self, rng: np.random.Generator, n: int) -> tuple[np.ndarray, np.ndarray]:
         """n initial states [n, *state_shape] and their source labels [n] (indices into `names`)."""
+        states, labels, _ = self.draw(rng, n)
+        return states, labels
+
+    def draw(self, rng: np.random.Generator, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """`sample`, plus each state's index within an indexed source (e.g. its plan step; -1 otherwise)."""
         labels = rng.choice(len(self.names), size=n, p=self.weights)
-        out = None
-        for k, sampler in enumerate(self._samplers):
+        out, index = None, np.full(n, -1, dtype=np.int64)
+        for k, (sampler, indexed) in enumerate(zip(self._samplers, self._indexed)):
             idx = np.flatnonzero(labels == k)
             if len(idx) == 0:
                 continue
-            states = np.asarray(sampler(rng, len(idx)), dtype=np.float64)
+            if indexed is not None:
+                index[idx] = indexed.sample_indices(rng, len(idx))
+                states = indexed.states[index[idx]]
+            else:
+                states = np.asarray(sampler(rng, len(idx)), dtype=np.float64)
             if out is None:
                 out = np.empty((n, *states.shape[1:]))
             out[idx] = states
-        return out, labels
+        return out, labels, index
+
+    def source(self, name: str):
+        """The source object of `name` (a sampler, or an indexed source), None if absent."""
+        return self._indexed[self.names.index(name)] or self._samplers[self.names.index(name)] if name in self.names else None
+
+    def record(self, labels: np.ndarray, indices: np.ndarray, successes: np.ndarray) -> None:
+        """Tell the indexed sources how the episodes they started ended (the frontier curriculum learns from it)."""
+        labels, indices, successes = (np.asarray(a).reshape(-1) for a in (labels, indices, successes))
+        for k, indexed in enumerate(self._indexed):
+            mine = (labels == k) & (indices >= 0)
+            if indexed is not None and hasattr(indexed, "record") and mine.any():
+                indexed.record(indices[mine], successes[mine])
 
     def __repr__(self) -> str:
         parts = ", ".join(f"{k}={w:.3g}" for k, w in zip(self.names, self.weights))

@@ -3,7 +3,9 @@
 run folder: `metrics.csv` (one row per evaluation), `train.rrd` (learning curve, rollouts),
 `checkpoints/last.pt` (periodic, for resume) and `checkpoints/final.pt`, `eval.json` (final
 evaluation, >= 100 episodes from S with randomised physics, Wilson 90 % interval), `policy.onnx`
-(the policy with its normalisers), `plan.npz` (the plan whose states were used for resets).
+(the policy with its normalisers), `plan.npz` (the plan whose states were used for resets),
+`plan_states.csv` (with alpha > 0: every plan state's success estimate, draw probability and
+episodes started there, at every evaluation; the frontier curriculum's view of the plan).
 """
 
 from __future__ import annotations
@@ -75,6 +77,29 @@ class MetricsCSV:
             w.writerow(row)
 
 
+class PlanStatesCSV:
+    """plan_states.csv: the plan-state curriculum at every evaluation, one row per (evaluation, plan state)."""
+
+    FIELDS = ("episodes", "state", "success_estimate", "probability", "started")
+
+    def __init__(self, path: Path, resumed_episodes: int | None):
+        self.path = path
+        rows = []
+        if resumed_episodes is not None and path.is_file():  # keep the rows up to the resumed checkpoint
+            with open(path, newline="") as f:
+                rows = [r for r in csv.DictReader(f) if int(r["episodes"]) < resumed_episodes]
+        with atomic_path(path) as tmp, open(tmp, "w", newline="") as f:
+            w = csv.DictWriter(f, self.FIELDS)
+            w.writeheader()
+            w.writerows(rows)
+
+    def on_plan_states(self, episodes: int, sampler) -> None:
+        p, q = sampler.estimates(), sampler.probabilities()
+        with open(self.path, "a", newline="") as f:
+            w = csv.writer(f)
+            w.writerows([episodes, i, f"{p[i]:.4f}", f"{q[i]:.5f}", int(sampler.started[i])] for i in range(len(p)))
+
+
 class ProgressBar:
     def __init__(self, total: int, initial: int):
         from tqdm import tqdm
@@ -125,6 +150,8 @@ def train(cfg, run_dir: Path) -> dict:
         trainer.load(resume_path)
         print(f"leaper train: resumed from {resume_path} at {trainer.counters['episodes']} episodes", file=sys.stderr)
     callbacks = [MetricsCSV(run_dir / "metrics.csv", trainer.history)]
+    if trainer.plan_sampler is not None:
+        callbacks.append(PlanStatesCSV(run_dir / "plan_states.csv", trainer.counters["next_eval"] if resume_path is not None else None))
     recording = _recording(cfg, run_dir, scene, trainer.history)
     callbacks += [recording] if recording is not None else []
     bar = ProgressBar(cfg.train.episodes, trainer.counters["episodes"]) if cfg.progress else None
@@ -158,7 +185,7 @@ def train(cfg, run_dir: Path) -> dict:
                "final_goal_distance_m_mean": float(np.mean(result.final_goal_distance)),
                "train_episodes": trainer.counters["episodes"], "env_steps": trainer.counters["env_steps"],
                "updates": trainer.counters["updates"], "wall_s": trainer.counters["wall_s"], "seed": cfg.seed,
-               "alpha": cfg.reset.alpha, "plan": cfg.reset.plan, "checkpoint": str(final),
+               "alpha": cfg.reset.alpha, "plan": cfg.reset.plan, "plan_sampling": cfg.reset.plan_sampling, "checkpoint": str(final),
                "randomised_physics": env.randomise}
     if cfg.train.export_onnx:
         summary["onnx"] = str(export_onnx(trainer.policy(), run_dir / "policy.onnx"))
@@ -173,7 +200,7 @@ def train(cfg, run_dir: Path) -> dict:
     print(f"leaper train: {scene.name} alpha={cfg.reset.alpha:g} seed={cfg.seed}: final success {result.success_rate:.2f} "
           f"(90% CI {ci}, {result.episodes} episodes) after {trainer.counters['episodes']} training episodes, "
           f"{trainer.counters['wall_s']:.0f} s")
-    for name in ("metrics.csv", "train.rrd", "eval.json", f"{CHECKPOINTS}/final.pt", "policy.onnx", "plan.npz"):
+    for name in ("metrics.csv", "plan_states.csv", "train.rrd", "eval.json", f"{CHECKPOINTS}/final.pt", "policy.onnx", "plan.npz"):
         if (run_dir / name).exists():
             print(f"  {run_dir / name}")
     return summary

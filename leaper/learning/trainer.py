@@ -6,8 +6,13 @@ the HER buffer and the normalisers, then `updates_per_cycle` gradient steps on r
 then one polyak step of the targets. Every `eval_every` episodes the deterministic policy is
 evaluated from S on a separate env and a metrics row is emitted to the callbacks.
 
+Every finished training episode that started from a plan state is reported to the reset
+distribution (`ResetDistribution.record`): the plan-state curriculum's success estimates learn
+from it, and each metrics row gets `plan_frontier` (curriculum.py).
+
 Callbacks (all optional methods): `on_eval(episodes, policy) -> dict | None` (extra columns for
 the row, e.g. the CartPole study's KL), `on_metrics(row)`, `on_eval_rollouts(episodes, result)`,
+`on_plan_states(episodes, sampler)` (the plan-state curriculum at each evaluation),
 `on_checkpoint(path)`, `on_cycle(trainer)`.
 """
 
@@ -113,6 +118,10 @@ class Trainer:
         done = rollout.get(("next", "done")).squeeze(-1)
         success = rollout.get(("next", "success")).squeeze(-1) & done
         plan = self.reset_distribution.names.index("plan") if "plan" in self.reset_distribution.names else -1
+        # Episodes in the order they finished (step-major), each with the source and plan index it started from.
+        order = done.T
+        self.reset_distribution.record(rollout.get("reset_source")[..., 0].T[order].numpy(),
+                                       rollout.get("reset_index")[..., 0].T[order].numpy(), success.T[order].numpy())
         c["episodes"] += int(done.sum())
         c["env_steps"] += rollout.numel()
         c["updates"] += self.cfg.updates_per_cycle
@@ -135,6 +144,10 @@ class Trainer:
                "plan_reset_fraction": log.get("plan_resets", 0) / n if log.get("train_episodes") else float("nan"),
                "loss_actor": log.get("loss_actor", float("nan")), "loss_value": log.get("loss_value", float("nan")),
                "q_mean": log.get("q_mean", float("nan"))}
+        sampler = self.plan_sampler
+        if sampler is not None:
+            row["plan_frontier"] = sampler.frontier()
+            row["plan_states"] = len(sampler)
         policy = self.policy()
         for cb in self.callbacks:
             row.update(getattr(cb, "on_eval", lambda e, p: None)(c["episodes"], policy) or {})
@@ -142,7 +155,15 @@ class Trainer:
         self.train_log = {}
         for cb in self.callbacks:
             getattr(cb, "on_eval_rollouts", lambda e, r: None)(c["episodes"], result)
+            if sampler is not None:
+                getattr(cb, "on_plan_states", lambda e, s: None)(c["episodes"], sampler)
             getattr(cb, "on_metrics", lambda r: None)(row)
+
+    @property
+    def plan_sampler(self):
+        """The plan's reset source if it keeps per-state estimates (`curriculum.PlanStateSampler`), else None."""
+        src = self.reset_distribution.source("plan")
+        return src if hasattr(src, "estimates") else None
 
     # --- policy and evaluation --------------------------------------------------------------
     def policy(self) -> Policy:
@@ -176,7 +197,8 @@ class Trainer:
     def save(self, path: Path) -> Path:
         path = write_checkpoint(path, {"meta": self.meta, "agent": self.agent.checkpoint_state(), "buffer": buffer_state(self.buffer),
                                        "rng": self._rng_state(), "counters": dict(self.counters), "history": self.history,
-                                       "train_log": dict(self.train_log)})
+                                       "train_log": dict(self.train_log),
+                                       "plan_states": self.plan_sampler.state_dict() if self.plan_sampler is not None else None})
         for cb in self.callbacks:
             getattr(cb, "on_checkpoint", lambda p: None)(path)
         return path
@@ -191,5 +213,7 @@ class Trainer:
             self.counters.update({k: ckpt["counters"][k] for k in COUNTERS})
             self.history = list(ckpt["history"])
             self.train_log = dict(ckpt["train_log"])
+            if self.plan_sampler is not None and ckpt.get("plan_states") is not None:
+                self.plan_sampler.load_state_dict(ckpt["plan_states"])
         except (KeyError, RuntimeError, ValueError, TypeError) as exc:
             raise ArtifactError(f"checkpoint {path} is incomplete or mismatched: {str(exc).splitlines()[0]}") from None

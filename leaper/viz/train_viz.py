@@ -17,7 +17,7 @@ from leaper.scene import TARGET, Scene
 from leaper.viz.common import log_bodies, log_scene, open_recording, rr
 
 EVAL_KEYS = ("success_rate", "eval_goal_distance_m")
-TRAIN_KEYS = ("train_success_rate", "plan_reset_fraction", "loss_actor", "loss_value", "q_mean")
+TRAIN_KEYS = ("train_success_rate", "plan_reset_fraction", "plan_frontier", "loss_actor", "loss_value", "q_mean")
 
 
 class TrainRecording:
@@ -40,6 +40,12 @@ class TrainRecording:
                 v = row.get(key)
                 if v is not None and not (isinstance(v, float) and math.isnan(v)):
                     self.rec.log(f"metrics/{group}/{key}", rr.Scalars(float(v)))
+
+    def on_plan_states(self, episodes: int, sampler) -> None:
+        """The plan-state curriculum as bar charts over plan steps: watch the frontier move back."""
+        self.rec.set_time("episodes", sequence=int(episodes))
+        self.rec.log("plan_states/success_estimate", rr.BarChart(np.asarray(sampler.estimates(), dtype=np.float32)))
+        self.rec.log("plan_states/probability", rr.BarChart(np.asarray(sampler.probabilities(), dtype=np.float32)))
 
     def on_eval_rollouts(self, episodes: int, result) -> None:
         if self.scene is None or not result.trajectories:
