@@ -99,3 +99,72 @@ def test_horizon_mismatch_is_refused():
     cost = QuadraticCost(Q=Q, R=R, Q_f=Q, x_ref=np.zeros((11, 3)), u_ref=np.zeros((10, 2)))
     with pytest.raises(ValueError, match="horizon"):
         ilqr(dyn, cost, np.zeros(3), np.zeros((9, 2)))
+
+
+# --- CartPole (the study's pi*): from zero controls to a verified optimum ------------------------
+def cartpole_problem(start, T, q_running, q_final, r=1e-3):
+    """The study's CartPole iLQR problem with explicit numbers (independent of the shipped defaults)."""
+    from leaper.ablation.optimal import CartPoleILQRDynamics
+    from leaper.envs.cartpole import CartPoleConfig, CartPoleDynamics
+
+    cfg = CartPoleConfig(cart_mass=1.0, pole_mass=0.1, pole_half_length=1.0, force_max=10.0, control_dt=0.1, substeps=4, horizon=T)
+    dyn = CartPoleILQRDynamics(CartPoleDynamics(cfg))
+    goal = np.array([0.5, 0.0, 0.0, 0.0])
+    cost = QuadraticCost(Q=np.diag(q_running), R=np.array([[r]]), Q_f=np.diag(q_final),
+                         x_ref=np.tile(goal, (T + 1, 1)), u_ref=np.zeros((T, 1)))
+    return dyn, cost, np.asarray(start, dtype=np.float64)
+
+
+def projected_gradient(dyn, cost, x0, U, lo, hi, h=1e-6):
+    """KKT residual of min_U J(rollout(U)) s.t. lo <= U <= hi, by central differences of the true cost."""
+    J = lambda V: cost.total(dyn, rollout(dyn, x0, V), V)
+    g = np.zeros(len(U))
+    for i in range(len(U)):
+        e = np.zeros_like(U)
+        e[i, 0] = h
+        g[i] = (J(U + e) - J(U - e)) / (2 * h)
+    u = U[:, 0]
+    g[(u >= hi - 1e-9) & (g < 0)] = 0.0  # pushing further out of the box is not a descent direction
+    g[(u <= lo + 1e-9) & (g > 0)] = 0.0
+    return g
+
+
+@pytest.mark.parametrize("case", ["move_cart", "swing_up"])
+def test_cartpole_from_zero_controls_reaches_a_stationary_optimum(case):
+    if case == "move_cart":  # the study's pi*: cart from 0 to 0.5 m, pole kept up (optimum 1.5517, L-BFGS-B agrees)
+        dyn, cost, x0 = cartpole_problem([0, 0, 0, 0], 30, [1, 0.1, 1, 0.1], [1000, 100, 1000, 100])
+        grad_tol = 1e-5
+    else:  # much harder and non-convex: pole hanging down, swung up and balanced at x = 0.5
+        dyn, cost, x0 = cartpole_problem([0, 0, np.pi, 0], 40, [0, 0, 0, 0], [1000, 100, 1000, 100])
+        grad_tol = 3e-3  # iLQR (Gauss-Newton) converges linearly here: tol 1e-6 leaves ~1e-3 per N
+    T = cost.horizon
+    g0 = np.abs(projected_gradient(dyn, cost, x0, np.zeros((T, 1)), -10.0, 10.0)).max()
+    res = ilqr(dyn, cost, x0, np.zeros((T, 1)), max_iterations=200, tol=1e-6, u_min=[-10.0], u_max=[10.0])
+    assert res.converged, res.reason
+    assert np.all(np.diff(res.costs) <= 0)
+    assert res.cost < 0.02 * res.costs[0]
+    # A stationary point of the true (single-shooting) cost: no first-order descent left.
+    g = np.abs(projected_gradient(dyn, cost, x0, res.U, -10.0, 10.0)).max()
+    assert g < grad_tol and g < 1e-3 * g0, (res.cost, g, g0)
+    x, _, theta, _ = res.X[-1]
+    assert abs(x - 0.5) < 0.01 and np.cos(theta) > 0.999  # at x_G with the pole up (swing-up: theta near 2 pi k)
+
+
+def test_a_wrong_local_model_is_rejected_by_the_line_search_and_reported_stalled():
+    # Jacobians with the wrong sign of B: every "descent" step is uphill on the true cost. The
+    # Armijo test must refuse all of them (cost never rises), mu grows, and the solve says it stalled.
+    A, B, Q, R = linear_system()
+    T = 20
+    dyn = FunctionDynamics(lambda x, u, t: A @ x + B @ u, lambda x, u, t: (A, -B))
+    cost = QuadraticCost(Q=Q, R=R, Q_f=Q, x_ref=np.zeros((T + 1, 3)), u_ref=np.zeros((T, 2)))
+    res = ilqr(dyn, cost, np.array([1.0, -0.5, 0.3]), np.zeros((T, 2)), max_iterations=50, mu_max=1e6)
+    assert res.reason == "stalled_no_descent" and not res.converged
+    assert res.costs == [res.costs[0]] and res.cost == res.costs[0]
+
+
+def test_time_limit_stops_the_solve_and_says_so():
+    dyn, cost, x0 = cartpole_problem([0, 0, np.pi, 0], 40, [0, 0, 0, 0], [1000, 100, 1000, 100])
+    res = ilqr(dyn, cost, x0, np.zeros((40, 1)), max_iterations=200, tol=1e-12, max_seconds=1e-9, u_min=[-10.0], u_max=[10.0])
+    assert res.reason == "time_limit" and not res.converged and res.iterations == 0
+    s = res.summary()
+    assert s["reason"] == "time_limit" and s["cost"] == s["cost_initial"]

@@ -122,6 +122,7 @@ class ILQRResult:
     seconds: float
     linearize_seconds: float  # part of `seconds` spent in dynamics.linearize
     regularization: float
+    Vxx: np.ndarray | None = None  # [T+1, n, n] cost-to-go Hessians of the final trajectory's LQR problem
     u_min: np.ndarray | None = None
     u_max: np.ndarray | None = None
     diff: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = field(default=None, repr=False)
@@ -129,6 +130,13 @@ class ILQRResult:
     @property
     def seconds_per_iteration(self) -> float:
         return self.seconds / max(1, self.iterations)
+
+    def summary(self) -> dict:
+        """How the solve went, for eval.json: iterations, cost decrease, why it stopped, time."""
+        return {"iterations": self.iterations, "converged": self.converged, "reason": self.reason,
+                "cost_initial": self.costs[0], "cost": self.cost,
+                "cost_decrease": 1.0 - self.cost / self.costs[0] if self.costs[0] > 0 else 0.0,
+                "seconds": self.seconds, "linearize_seconds": self.linearize_seconds}
 
     def control(self, t: int, x: np.ndarray) -> np.ndarray:
         """The time-varying feedback controller u = U[t] + K[t] (x - X[t]) (clipped); t >= T holds U[-1]."""
@@ -151,17 +159,18 @@ def rollout(dynamics, x0: np.ndarray, U: np.ndarray) -> np.ndarray:
     return np.stack(X)
 
 
-def backward_pass(A, B, cost: QuadraticCost, dX: np.ndarray, dU: np.ndarray, mu: float, U=None, u_min=None, u_max=None, reg: str = "control"):
-    """Riccati sweep of the local LQR problem; returns (k [T, nu], K [T, nu, n]) or None if Q_uu is not PD.
+def backward_pass(A, B, cost: QuadraticCost, dX: np.ndarray, dU: np.ndarray, mu: float, U=None, u_min=None, u_max=None,
+                  reg: str = "control"):
+    """Riccati sweep of the local LQR problem; returns `BackwardPass` or None if a Q_uu is not positive definite.
 
     `dX` [T+1, n] and `dU` [T, nu] are the current trajectory's errors to the references, so the
-    cost's gradients are Q dx and R du. `reg` = "control" adds mu*I to Q_uu (large mu: a small
-    gradient step with small gains, which always finds descent if the gradient is right);
-    "state" is Tassa's mu*I on V_xx inside Q_uu and Q_ux (keeps the new trajectory near the old
-    one in state space, but its gains tend to dead-beat ones as mu grows).
+    cost's gradients are Q dx and R du. Levenberg-Marquardt regularisation: `reg` = "control" adds
+    mu*I to Q_uu (large mu: a short gradient step with small gains); "state" is Tassa's mu*I on
+    V_xx inside Q_uu and Q_ux (keeps the new trajectory near the old one in state space).
     With control bounds (and the current controls `U`) the feedforward step solves the box QP
     of Tassa, Mansard & Todorov (2014), and the gains of the controls it clamps are zero: clipping
     alone in the forward pass stalls iLQR wherever the optimum saturates a bound.
+    The expected cost change of the step alpha*k is alpha*dV1 + alpha^2*dV2 (the line search's yardstick).
     """
     T = len(A)
     nu = B.shape[2]
@@ -170,18 +179,22 @@ def backward_pass(A, B, cost: QuadraticCost, dX: np.ndarray, dU: np.ndarray, mu:
     K = np.zeros((T, nu, n))
     Vx = cost.Q_f @ dX[T]
     Vxx = cost.Q_f.copy()
+    Vxx_all = np.empty((T + 1, n, n))
+    Vxx_all[T] = Vxx
+    dV1 = dV2 = 0.0
     for t in range(T - 1, -1, -1):
         At, Bt = A[t], B[t]
         Qx = cost.Q[t] @ dX[t] + At.T @ Vx
         Qu = cost.R[t] @ dU[t] + Bt.T @ Vx
         Qxx = cost.Q[t] + At.T @ Vxx @ At
+        Quu_plain = cost.R[t] + Bt.T @ Vxx @ Bt
+        Qux_plain = Bt.T @ Vxx @ At
         if reg == "state":
-            Vreg = Vxx + mu * np.eye(n)
-            Quu = cost.R[t] + Bt.T @ Vreg @ Bt
-            Qux = Bt.T @ Vreg @ At
+            Quu = Quu_plain + mu * Bt.T @ Bt
+            Qux = Qux_plain + mu * Bt.T @ At
         else:
-            Quu = cost.R[t] + Bt.T @ Vxx @ Bt + mu * np.eye(nu)
-            Qux = Bt.T @ Vxx @ At
+            Quu = Quu_plain + mu * np.eye(nu)
+            Qux = Qux_plain
         Quu = 0.5 * (Quu + Quu.T)
         try:
             L = np.linalg.cholesky(Quu)
@@ -198,13 +211,28 @@ def backward_pass(A, B, cost: QuadraticCost, dX: np.ndarray, dU: np.ndarray, mu:
             if free.any():
                 Kt[free] = -np.linalg.solve(Quu[np.ix_(free, free)], Qux[free])
         k[t], K[t] = kt, Kt
-        # Value function update (the form that stays consistent when Quu is regularised).
-        Qux_plain = Bt.T @ Vxx @ At
-        Quu_plain = cost.R[t] + Bt.T @ Vxx @ Bt
+        dV1 += float(kt @ Qu)
+        dV2 += float(0.5 * kt @ Quu_plain @ kt)
+        # Value function update with the unregularised Q's (Tassa et al. 2012, eq. 11): it stays the
+        # value of the policy (k, K) even when mu shaped that policy.
         Vx = Qx + Kt.T @ Quu_plain @ kt + Kt.T @ Qu + Qux_plain.T @ kt
         Vxx = Qxx + Kt.T @ Quu_plain @ Kt + Kt.T @ Qux_plain + Qux_plain.T @ Kt
         Vxx = 0.5 * (Vxx + Vxx.T)
-    return k, K
+        Vxx_all[t] = Vxx
+    return BackwardPass(k, K, dV1, dV2, Vxx_all)
+
+
+@dataclass
+class BackwardPass:
+    k: np.ndarray  # [T, nu] feedforward step
+    K: np.ndarray  # [T, nu, n] feedback gains
+    dV1: float  # expected cost change, linear term (< 0 at a descent direction)
+    dV2: float  # expected cost change, quadratic term
+    Vxx: np.ndarray  # [T+1, n, n] Hessians of the cost-to-go (a receding horizon's terminal weight)
+
+    def expected(self, alpha: float) -> float:
+        """Predicted J(new) - J(old) of the step alpha*k."""
+        return alpha * self.dV1 + alpha**2 * self.dV2
 
 
 def box_qp(H, g, lo, hi, k0, iterations: int = 50):
@@ -251,20 +279,33 @@ def ilqr(
     u_min: np.ndarray | None = None,
     u_max: np.ndarray | None = None,
     mu_init: float = 1e-6,
+    mu_min: float = 1e-6,
     mu_max: float = 1e10,
-    alphas: tuple[float, ...] = tuple(0.5**i for i in range(10)),
+    alphas: tuple[float, ...] = tuple(10.0 ** np.linspace(0, -3, 11)),
+    armijo: float = 1e-4,
+    grad_tol: float = 1e-7,
+    max_seconds: float | None = None,
     callback: Callable[[int, float, float], None] | None = None,
     regularization: str = "control",
 ) -> ILQRResult:
     """Optimise the controls from `u_init` [T, nu] for `cost` from state `x0`.
 
     Each iteration linearises the dynamics along the current trajectory, runs a regularised
-    backward pass and a backtracking line search over `alphas` on the feedforward term; a step is
-    accepted only if it lowers the cost (so accepted costs decrease monotonically). Converged when
-    an accepted step lowers the cost by less than `tol` relative to the cost, or when the largest
-    feedforward update is below 1e-9 (a stationary point). Control bounds are enforced by
-    clipping in the forward pass plus a box QP in the backward pass. `regularization` is "control"
-    or "state" (see `backward_pass`). `callback(iteration, cost, mu)` is called after every iteration.
+    backward pass and a backtracking line search over `alphas` (Tassa, Erez & Todorov 2012):
+    - Levenberg-Marquardt mu (on Q_uu or V_xx, see `backward_pass`): raised when a Q_uu is not
+      positive definite or no step is accepted, lowered after every accepted step, with the
+      quadratic schedule of Tassa et al. (factor `delta` grows 1.6x per consecutive change);
+    - a step alpha is accepted when its actual decrease is at least `armijo` times the decrease the
+      local model expects, J_old - J_new >= -armijo * (alpha dV1 + alpha^2 dV2) > 0 (Armijo-type),
+      so accepted costs decrease monotonically and a step the model mispredicts is rejected.
+    Stops with `reason`:
+    - "converged": an accepted full-Newton step (alpha = 1) lowered the cost by less than `tol`
+      relative to it, or the model expects less than that from a full step at mu <= mu_min;
+    - "stationary": the feedforward step is below `grad_tol` relative to the controls (a stationary point);
+    - "stalled_no_descent": mu passed `mu_max` without an accepted step (a rough or wrong local model);
+    - "max_iterations" or "time_limit" (`max_seconds`): stopped before convergence.
+    Control bounds are enforced by clipping in the forward pass plus a box QP in the backward pass.
+    `callback(iteration, cost, mu)` is called after every iteration.
     """
     t_start = time.perf_counter()
     u_min = None if u_min is None else np.asarray(u_min, dtype=np.float64)
@@ -276,78 +317,106 @@ def ilqr(
     X = rollout(dynamics, x0, U)
     J = cost.total(dynamics, X, U)
     costs = [J]
-    mu = mu_init
+    mu, delta = max(mu_init, 0.0), 1.0
     lin_s = 0.0
-    converged, reason = False, "max_iterations"
-    k = np.zeros_like(U)
-    K = None
+    reason = "max_iterations"
+    bp = None
+    fresh = False  # does (A, B) belong to the current (X, U)?
     it = 0
     for it in range(1, max_iterations + 1):
+        if max_seconds is not None and time.perf_counter() - t_start > max_seconds:
+            it -= 1
+            reason = "time_limit"
+            break
         t0 = time.perf_counter()
         A, B = linearize_all(dynamics, X, U)
         lin_s += time.perf_counter() - t0
-        dX = np.stack([_diff(dynamics, X[t], cost.x_ref[t]) for t in range(T + 1)])
+        fresh = True
+        dX = _errors(dynamics, cost, X)
         dU = U - cost.u_ref
         accepted = False
-        while not accepted:
+        while True:
             bp = backward_pass(A, B, cost, dX, dU, mu, U, u_min, u_max, regularization)
-            if bp is None:  # Quu not positive definite: regularise harder
-                mu = max(mu * 10.0, 1e-6)
+            if bp is None:  # a Q_uu is not positive definite: regularise harder
+                mu, delta = _increase(mu, delta, mu_min)
                 if mu > mu_max:
                     break
                 continue
-            k, K = bp
-            if np.max(np.abs(k)) < 1e-9:
-                converged, reason, accepted = True, "stationary", True
+            if np.max(np.abs(bp.k)) < grad_tol * (1.0 + np.max(np.abs(U))):
+                reason = "stationary"
                 break
-            for alpha in alphas:
-                Xn, Un = _forward(dynamics, X, U, k, K, alpha, u_min, u_max)
+            # The (barely regularised) model expects less than tol from a full step: take it if it helps, then stop.
+            small = mu <= mu_min and -bp.expected(1.0) < tol * max(abs(J), 1e-12)
+            for alpha in alphas[:1] if small else alphas:
+                Xn, Un = _forward(dynamics, X, U, bp.k, bp.K, alpha, u_min, u_max)
                 Jn = cost.total(dynamics, Xn, Un)
-                if np.isfinite(Jn) and Jn < J:
+                expected = -bp.expected(alpha)
+                if np.isfinite(Jn) and Jn < J and (J - Jn >= armijo * expected or expected <= 0):
                     accepted = True
                     break
-            if accepted:
-                rel = (J - Jn) / max(abs(J), 1e-12)
-                X, U, J = Xn, Un, Jn
-                costs.append(J)
-                mu = mu / 10.0 if mu > 1e-9 else 0.0
-                # A small decrease only means convergence for a full Newton step of a lightly
-                # regularised model; a damped step is small because of the damping.
-                if rel < tol and alpha == alphas[0] and mu < 1e-3:
-                    converged, reason = True, "relative_decrease_below_tol"
+            if small:
+                reason = "converged"
                 break
-            mu = max(mu * 100.0, 1e-6)  # no step lowered the cost: trust the local model much less
+            if accepted:
+                break
+            mu, delta = _increase(mu, delta, mu_min)  # no step passed: trust the local model less
             if mu > mu_max:
                 break
+        if reason == "stationary" or (reason == "converged" and not accepted):
+            if callback is not None:
+                callback(it, J, mu)
+            break
+        if not accepted:
+            reason = "stalled_no_descent"  # even a tiny, heavily damped step fails: a rough local minimum or a wrong model
+            if callback is not None:
+                callback(it, J, mu)
+            break
+        rel = (J - Jn) / max(abs(J), 1e-12)
+        X, U, J = Xn, Un, Jn
+        fresh = False
+        costs.append(J)
+        mu, delta = _decrease(mu, delta, mu_min)
         if callback is not None:
             callback(it, J, mu)
-        if not accepted:
-            # Even a tiny, heavily damped step raises the cost: stalled in a (possibly rough) local minimum.
-            converged, reason = False, "stalled_no_descent"
+        if reason == "converged" or (rel < tol and alpha == alphas[0]):
+            reason = "converged"
             break
-        if converged:
-            break
-    if reason in ("max_iterations", "relative_decrease_below_tol"):  # not after a stall: (X, U) unchanged
-        # The last accepted step moved the trajectory: linearise around the final one.
+    if not fresh:
+        # The last accepted step moved the trajectory: the gains must be those of the final one.
         t0 = time.perf_counter()
         A, B = linearize_all(dynamics, X, U)
         lin_s += time.perf_counter() - t0
-        dX = np.stack([_diff(dynamics, X[t], cost.x_ref[t]) for t in range(T + 1)])
-    if reason != "stationary":
-        # The gains must be the LQR gains of the final trajectory, with as little regularisation as works.
-        m, bp = 0.0, None
-        while bp is None and m <= mu_max:
-            bp = backward_pass(A, B, cost, dX, U - cost.u_ref, m, U, u_min, u_max, regularization)
-            m = max(10 * m, mu_init)
-        if bp is not None:
-            k, K = bp
-    if K is None:
-        K = np.zeros((T, U.shape[1], len(dX[0])))
+    dX = _errors(dynamics, cost, X)
+    # Gains: the LQR gains of the final trajectory, with as little regularisation as works.
+    m, final = 0.0, None
+    while final is None and m <= mu_max:
+        final = backward_pass(A, B, cost, dX, U - cost.u_ref, m, U, u_min, u_max, regularization)
+        m = max(10 * m, mu_min)
+    k = final.k if final is not None else np.zeros_like(U)
+    K = final.K if final is not None else np.zeros((T, U.shape[1], dX.shape[1]))
     return ILQRResult(
-        X=X, U=U, K=K, k=k, cost=J, costs=costs, iterations=it, converged=converged, reason=reason,
+        X=X, U=U, K=K, k=k, cost=J, costs=costs, iterations=it, converged=reason in ("converged", "stationary"), reason=reason,
         seconds=time.perf_counter() - t_start, linearize_seconds=lin_s, regularization=mu,
-        u_min=u_min, u_max=u_max, diff=getattr(dynamics, "diff", None),
+        Vxx=None if final is None else final.Vxx, u_min=u_min, u_max=u_max, diff=getattr(dynamics, "diff", None),
     )
+
+
+_DELTA0 = 1.6  # Tassa et al. (2012): mu changes by a factor that itself grows 1.6x per consecutive change
+
+
+def _increase(mu: float, delta: float, mu_min: float) -> tuple[float, float]:
+    delta = max(_DELTA0, delta * _DELTA0)
+    return max(mu_min, mu * delta), delta
+
+
+def _decrease(mu: float, delta: float, mu_min: float) -> tuple[float, float]:
+    delta = min(1.0 / _DELTA0, delta / _DELTA0)
+    mu = mu * delta
+    return (mu if mu > mu_min else 0.0), delta
+
+
+def _errors(dynamics, cost: QuadraticCost, X: np.ndarray) -> np.ndarray:
+    return np.stack([_diff(dynamics, X[t], cost.x_ref[t]) for t in range(len(X))])
 
 
 def _forward(dynamics, X, U, k, K, alpha, u_min, u_max):
