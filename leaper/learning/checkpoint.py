@@ -64,11 +64,13 @@ def read_checkpoint(path: Path, mmap: bool = False) -> dict[str, Any]:
 def _unsafe_message(path: Path, exc: Exception) -> str:
     """torch's refusal in one line, its warning kept whole: cut short, it read like advice to turn the check off."""
     text = " ".join(str(exc).split())
-    if not text.startswith("Weights only load failed"):
-        return f"corrupt or unreadable checkpoint {path}: {text[:200]}"
     detail = re.search(r"Trying to load (unsupported GLOBAL [^ ]+)|(Unsupported global: GLOBAL [^ ]+)", text)
-    what = next((g for g in detail.groups() if g), "") if detail else ""
-    return (f"unsafe checkpoint {path}: it holds pickled Python objects ({what or 'not only tensors and plain containers'}), "
+    if not text.startswith("Weights only load failed") or detail is None:  # bytes that are no pickle at all
+        reason = re.search(r"WeightsUnpickler error: (.*?) Check the documentation", text)
+        return (f"corrupt or unreadable checkpoint {path}: not a torch checkpoint ({(reason.group(1) if reason else text)[:120]}); "
+                "give a checkpoint written by `leaper train` (checkpoints/final.pt or last.pt)")
+    what = next(g for g in detail.groups() if g)
+    return (f"unsafe checkpoint {path}: it holds pickled Python objects ({what}), "
             "so torch.load(weights_only=True) refused it and LeaPER will not load it. torch says: re-running torch.load with "
             "weights_only=False will likely succeed, but it can result in arbitrary code execution; do it only if you got "
             "the file from a trusted source. A checkpoint from `leaper train` never needs that.")
