@@ -244,3 +244,26 @@ def test_a_train_run_is_evaluated_from_the_plan_states_it_reset_to(tmp_path, ful
     assert [row["start_index"] for row in ev["by_start_index"]] == [0, 1, 2, 3]
     for e in ev["per_episode"]:  # every episode started in the plan state it names
         np.testing.assert_allclose(e["start"], plan.states[e["start_index"]], atol=1e-9)
+
+
+def test_a_frontier_curriculum_run_resumes_to_the_uninterrupted_result(tmp_path, plan_file):
+    """The curriculum's per-state estimates decide later draws: they must survive a SIGKILL and resume."""
+    frontier = ("reset.plan_sampling=frontier", "reset.alpha=1.0")
+    full = tmp_path / "full"
+    code, out, err = leaper_train(full, plan_file, *frontier)
+    assert code == 0, err
+    killed = tmp_path / "killed"
+    proc = leaper_train(killed, plan_file, *frontier, wait=False)
+    last = killed / "checkpoints" / "last.pt"
+    deadline = time.time() + 200
+    while not last.exists() and proc.poll() is None and time.time() < deadline:
+        time.sleep(0.02)
+    proc.send_signal(signal.SIGKILL)
+    proc.communicate()
+    assert not (killed / "eval.json").exists(), "the run finished before the signal came"
+    code, out, err = leaper_train(killed, plan_file, *frontier, "train.resume=true")
+    assert code == 0, err
+    assert rows(killed) == rows(full)
+    assert (killed / "plan_states.csv").read_text() == (full / "plan_states.csv").read_text()
+    states = read_checkpoint(full / "checkpoints" / "final.pt")["plan_states"]
+    assert sum(states["started"]) == 12  # alpha 1: every training episode started from the plan
