@@ -162,8 +162,8 @@ def full_dir(tmp_path_factory, plan_file):
     return run_dir
 
 
-def signal_after_first_checkpoint(run_dir: Path, plan: Path, signum: int):
-    proc = leaper_train(run_dir, plan, wait=False)
+def signal_after_first_checkpoint(run_dir: Path, plan: Path, signum: int, *extra: str):
+    proc = leaper_train(run_dir, plan, *extra, wait=False)
     last = run_dir / "checkpoints" / "last.pt"
     deadline = time.time() + 200
     while not last.exists() and proc.poll() is None and time.time() < deadline:
@@ -253,14 +253,7 @@ def test_a_frontier_curriculum_run_resumes_to_the_uninterrupted_result(tmp_path,
     code, out, err = leaper_train(full, plan_file, *frontier)
     assert code == 0, err
     killed = tmp_path / "killed"
-    proc = leaper_train(killed, plan_file, *frontier, wait=False)
-    last = killed / "checkpoints" / "last.pt"
-    deadline = time.time() + 200
-    while not last.exists() and proc.poll() is None and time.time() < deadline:
-        time.sleep(0.02)
-    proc.send_signal(signal.SIGKILL)
-    proc.communicate()
-    assert not (killed / "eval.json").exists(), "the run finished before the signal came"
+    signal_after_first_checkpoint(killed, plan_file, signal.SIGKILL, *frontier)
     code, out, err = leaper_train(killed, plan_file, *frontier, "train.resume=true")
     assert code == 0, err
     assert rows(killed) == rows(full)
