@@ -1,9 +1,10 @@
-"""iLQR time on an Env 1 plan: seconds per iteration and to convergence (prints JSON).
+"""iLQR's solve on an environment's plan: iterations, cost decrease, stop reason, seconds (prints JSON).
 
-  .venv/bin/python benchmarks/ilqr_time.py [--plan PLAN.npz] [--iterations 30] [--linearization step|chain]
+  .venv/bin/python benchmarks/ilqr_time.py [--env env1] [--plan PLAN.npz] [--iterations 30] [--max-seconds 60]
+      [--coords pose|full] [--fd-eps 0.002] [--linearization step|chain] [--out benchmarks/results/ilqr_env1.json]
 
-Without --plan it plans Env 1 with PC-RRT (seed 0, the cached `get_plan`). Target: a converged
-tracking controller for a 50-step plan in <= 60 s on a 2-core CPU.
+Without --plan it uses the cached PC-RRT plan of the env (seed 0, `get_plan`). Target: a converged
+solve (reason converged or stationary, not stalled_no_descent/time_limit) in <= 60 s on this 2-core CPU.
 """
 
 from __future__ import annotations
@@ -23,7 +24,10 @@ def main() -> None:
     ap.add_argument("--env", default="env1")
     ap.add_argument("--iterations", type=int, default=30)
     ap.add_argument("--linearization", default="step", choices=["step", "chain"])
-    ap.add_argument("--fd-eps", type=float, default=5e-3)  # conf/controller/ilqr.yaml's fd_eps
+    ap.add_argument("--fd-eps", type=float, default=2e-3)  # conf/controller/ilqr.yaml's fd_eps
+    ap.add_argument("--coords", default="pose", choices=["pose", "full"])
+    ap.add_argument("--max-seconds", type=float, default=60.0)
+    ap.add_argument("--out", default=None, help="also write the JSON here")
     args = ap.parse_args()
 
     from leaper.cli.common import compose_typed
@@ -34,6 +38,7 @@ def main() -> None:
 
     cfg = compose_typed("eval", EvalCommand, [f"env={args.env}", "controller=ilqr", f"controller.iterations={args.iterations}",
                                               f"controller.linearization={args.linearization}", f"controller.fd_eps={args.fd_eps}",
+                                              f"controller.coords={args.coords}", f"controller.max_seconds={args.max_seconds}",
                                               *( [f"plan={args.plan}"] if args.plan else [] )])
     scene = Scene.from_config(cfg.env)
     if args.plan:
@@ -57,15 +62,20 @@ def main() -> None:
     r = ctrl.result
     out = {
         "benchmark": "ilqr_time", "env": args.env, "plan_steps": len(plan), "horizon": horizon,
-        "plan_contact": plan.meta.get("contact"), "linearization": args.linearization, "fd_eps": args.fd_eps,
+        "plan_contact": plan.meta.get("contact"), "plan_path": args.plan, "linearization": args.linearization, "fd_eps": args.fd_eps,
+        "coords": args.coords, "max_seconds": args.max_seconds,
         "state_dim": int(ctrl.dynamics.n), "iterations": r.iterations, "converged": r.converged, "reason": r.reason,
-        "cost_initial": r.costs[0], "cost_final": r.cost, "seconds_total": total,
+        "cost_initial": r.costs[0], "cost_final": r.cost, "cost_decrease": r.summary()["cost_decrease"], "seconds_total": total,
         "seconds_per_iteration": r.seconds_per_iteration, "linearize_seconds": r.linearize_seconds,
         "seconds_per_iteration_scaled_to_50_steps": r.seconds_per_iteration * 50 / horizon,
         "per_iteration": per_iter, "gain_abs_max": float(np.abs(r.K).max()),
         "machine": {"cpus": os.cpu_count(), "python": platform.python_version(), "loadavg_1min": os.getloadavg()[0]},
     }
-    print(json.dumps(out, indent=2))
+    text = json.dumps(out, indent=2)
+    print(text)
+    if args.out:
+        with open(args.out, "w") as f:
+            f.write(text + "\n")
 
 
 if __name__ == "__main__":

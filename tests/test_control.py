@@ -32,6 +32,23 @@ def test_plan_reference_splits_held_controls_and_holds_after_the_end(scene1):
     np.testing.assert_allclose(ref[4:], ref[3:4].repeat(2, 0))
 
 
+def test_a_plan_crossing_pi_gives_a_continuous_yaw_reference_and_hinge(scene1):
+    # The hand turns +0.3 rad per knot through +pi: wrapped, its yaw jumps from ~3.04 to ~-2.94.
+    # The hinge in MuJoCo is unwrapped, so the reference (and the qpos it becomes) must not jump.
+    yaws = 2.5 + 0.3 * np.arange(6)
+    states = np.repeat(scene1.x_I[None], 6, axis=0)
+    states[:, HAND, 2] = (yaws + np.pi) % (2 * np.pi) - np.pi
+    states[:, TARGET, 2] = -states[:, HAND, 2]  # a cube crossing -pi the other way
+    plan = Plan(states, np.tile([0.0, 0.0, 1.5], (5, 1)), np.full(5, 0.2), {"env": "env1"})
+    ref, _ = plan_reference(plan, 0.1, 10)
+    assert np.abs(np.diff(ref[:, :, 2], axis=0)).max() < 0.16  # 0.15 rad per 0.1 s step, never 2 pi
+    np.testing.assert_allclose(ref[10, HAND, 2], yaws[-1])  # 4.0 rad: beyond pi, as the hinge turns
+    model = build_model(scene1)
+    layout = ModelLayout(model)
+    hinge = np.array([full_state(layout, model, s, scene1.cube_size)[layout.hand_qpos[2]] for s in ref])
+    assert np.abs(np.diff(hinge)).max() < 0.16
+
+
 def test_observed_states_invert_the_observation(scene1):
     s = scene1.x_I.copy()
     s[2, 2] = 2.9
@@ -82,7 +99,7 @@ def test_ilqr_repairs_a_plan_whose_controls_miss(scene1, plan1):
     r = ctrl.result
     assert r.cost < 0.75 * r.costs[0]
     assert np.all(np.diff(r.costs) <= 0)
-    assert r.K.shape == (scene1.horizon, 3, 24) and np.all(np.isfinite(r.K))
+    assert r.K.shape == (scene1.horizon, 3, ctrl.dynamics.n) and np.all(np.isfinite(r.K))
     assert np.all(np.abs(r.U) <= scene1.action_limits + 1e-12)
     # Feedback on the true MuJoCo state: in nominal physics from the plan's start, iLQR follows its own optimum.
     env = RearrangementEnv(scene1, num_envs=2, randomise=False, threads=1)
@@ -134,3 +151,76 @@ def test_tracking_cost_weighs_the_final_target_against_the_goal_centre(scene1, p
     assert goal.Q_f[3 * TARGET, 3 * TARGET] == pytest.approx((cfg.w_target + cfg.w_terminal) / 0.01**2)
     with pytest.raises(ConfigError, match="terminal"):
         ControllerConfig(name="ilqr", terminal="end").validate()
+
+
+def test_pose_jacobians_skip_only_columns_that_are_the_identity(scene1, plan1):
+    # Pose coordinates give a body that stays clear of everything (and at rest, for a cube) the
+    # identity column without rollouts. That shortcut must agree with perturbing every column.
+    from leaper.control.ilqr import rollout
+
+    model = build_model(scene1)
+    layout = ModelLayout(model)
+    dyn = MuJoCoDynamics(model, substeps=50, fd_eps=2e-3, coords="pose")
+    assert dyn.n == 12
+    ref, u = plan_reference(plan1, scene1.control_dt, scene1.horizon)
+    X = rollout(dyn, full_state(layout, model, ref[0], scene1.cube_size), u)
+    engaged = dyn.engaged(X[:-1], u)
+    pushing = np.flatnonzero(engaged[:, HAND] & engaged[:, TARGET])
+    free = np.flatnonzero(~engaged[:, TARGET])
+    assert len(pushing) >= 3 and len(free) >= 1 and not engaged[:, 2:].all()  # the clutter is mostly left alone
+    steps = np.concatenate([pushing[:: max(1, len(pushing) // 4)], free[:2]])
+    A, B = dyn.linearize_trajectory(X[steps], u[steps])
+    dyn.dense = True
+    A_dense, B_dense = dyn.linearize_trajectory(X[steps], u[steps])
+    np.testing.assert_allclose(A, A_dense, atol=1e-2)
+    np.testing.assert_allclose(B, B_dense, atol=1e-9)
+    # Pushing really couples hand and target: the target's x, y respond to the hand's pose.
+    assert np.abs(A_dense[: len(steps) - 2, 3 * TARGET : 3 * TARGET + 2, 0:2]).max() > 0.1
+
+
+def test_receding_horizon_re_solves_from_each_episode_state_and_reports_every_solve(scene1, plan1):
+    cfg = ControllerConfig(name="ilqr", iterations=1, replan_every=5, window=5, window_iterations=2)
+    ctrl = ILQRController(scene1, plan1, cfg, horizon=15)
+    env = RearrangementEnv(scene1, num_envs=2, randomise=False, threads=1)
+    starts = np.repeat(plan1.states[:1], 2, axis=0)
+    starts[1, TARGET, :2] += [0.01, -0.01]  # a start the plan solve never saw
+    obs = env.reset(starts)
+    ctrl.reset(env)
+    for t in range(15):
+        if t == 10:
+            x_now = [np.concatenate([d.qpos, d.qvel]) for d in env.datas]
+        step = env.step(ctrl.act(obs, t))
+        obs = {"observation": step.obs, "desired_goal": step.desired_goal}
+        if t == 10:  # the window solved at t = 10 starts from each env's own MuJoCo state
+            for i in range(2):
+                assert ctrl.windows[i][0] == 10
+                np.testing.assert_allclose(ctrl.windows[i][1].X[0], x_now[i])
+    env.close()
+    info = ctrl.info()
+    w = info["windows"]
+    assert w["solves"] == 6 and sum(w["reasons"].values()) == 6  # t = 0, 5, 10 for each of the 2 episodes
+    for s in w["per_solve"]:
+        assert s["steps"] == 5 and s["iterations"] <= 2 and s["cost"] <= s["cost_initial"]
+        assert s["reason"] in ("converged", "stationary", "stalled_no_descent", "max_iterations")
+    assert info["reason"] in ("converged", "stationary", "stalled_no_descent", "max_iterations", "time_limit")
+
+
+def test_ilqr_plans_on_the_same_nominal_physics_as_the_env(scene1):
+    # The env's nominal physics is build_model plus the randomiser's nominal draw (it rewrites the
+    # contact pairs' frictions); iLQR's model must be that one, or its predictions are of another world.
+    from leaper.control.controllers import nominal_model
+
+    env = RearrangementEnv(scene1, num_envs=1, randomise=False, threads=1)
+    env.reset(scene1.x_I[None])
+    m = nominal_model(scene1)
+    for key in ("pair_friction", "geom_friction", "body_mass", "body_inertia"):
+        np.testing.assert_array_equal(getattr(m, key), getattr(env.models[0], key), err_msg=key)
+    x = full_state(ModelLayout(m), m, scene1.x_I, scene1.cube_size)
+    u = np.array([0.0, 0.25, 0.0])
+    dyn = MuJoCoDynamics(m, substeps=env.substeps)
+    x1 = x
+    for _ in range(15):  # the hand drives into the target and pushes it: identical in both
+        x1 = dyn.step(x1, u)
+        env.step(u[None])
+    np.testing.assert_allclose(env.get_states()[0], ModelLayout(m).read_states(x1[: m.nq]), atol=1e-6)
+    env.close()

@@ -17,10 +17,19 @@ class ControllerConfig:
     # iLQR (used when name == "ilqr")
     iterations: int = 30
     tol: float = 1e-4
-    # 5 mm secant of the whole 0.1 s step: on the iLQR trajectory its one-step prediction error has a 4x
-    # lighter tail than the 1 mm one (90th percentile 1.0-1.9 vs 2.8-6.4) and 4x smaller Jacobian entries.
-    fd_eps: float = 5e-3
+    max_seconds: float = 60.0  # wall-clock limit of the solve on the plan (reason "time_limit" when hit)
+    regularization: str = "control"  # Levenberg-Marquardt mu on Q_uu (control) or on V_xx (state)
+    # Central differences of the whole 0.1 s step with pose-only coordinates: 2 mm gave the lightest-tailed
+    # one-step prediction error and Jacobian spectral radius <= 2.7 on Env 1's plan (full state, 5 mm: 7.1; 1 mm: 55).
+    fd_eps: float = 2e-3
+    coords: str = "pose"  # pose: (x, y, yaw) of the 4 bodies (12) | full: poses and their rates (24)
     linearization: str = "step"  # step: central differences of the 0.1 s step | chain: substep mjd_transitionFD chained
+    # Receding horizon: every `replan_every` steps (0 = never: the plan solve's time-varying gains only)
+    # re-solve the next `window` steps from each episode's current MuJoCo state, on the nominal model,
+    # warm-started from the previous solution, tracking the plan solve's optimum; `window_iterations` per solve.
+    replan_every: int = 0
+    window: int = 15
+    window_iterations: int = 3
     # Weights (see tracking_cost). The quasistatic plan's hand path is only a means: replayed in MuJoCo
     # it leaves the target 13.5 cm from the goal even in nominal physics, so tracking it tightly (or
     # the cubes' planned poses) pins iLQR to a failing trajectory; the target's path and the goal matter.
@@ -42,6 +51,15 @@ class ControllerConfig:
             raise ConfigError(f"controller.tol={self.tol}: must be > 0")
         if self.terminal not in ("goal", "plan"):
             raise ConfigError(f"controller.terminal={self.terminal!r}: must be goal or plan")
+        if self.coords not in ("pose", "full"):
+            raise ConfigError(f"controller.coords={self.coords!r}: must be pose or full")
+        if self.regularization not in ("control", "state"):
+            raise ConfigError(f"controller.regularization={self.regularization!r}: must be control or state")
+        if not self.max_seconds > 0:
+            raise ConfigError(f"controller.max_seconds={self.max_seconds}: must be > 0")
+        if self.replan_every < 0 or self.window < 1 or self.window_iterations < 1:
+            raise ConfigError(f"controller.replan_every={self.replan_every}, window={self.window}, window_iterations="
+                              f"{self.window_iterations}: need replan_every >= 0 (0 = off), window >= 1, window_iterations >= 1")
         if self.linearization not in ("step", "chain"):
             raise ConfigError(f"controller.linearization={self.linearization!r}: must be step or chain")
         if not 0 < self.fd_eps < 1e-2:

@@ -7,19 +7,20 @@
 - `OpenLoopController`: the paper's "Open-Loop": the plan executed in MuJoCo by a velocity
   controller that tracks the plan's hand states (closed-loop on the hand, open-loop on the objects).
 - `ILQRController`: iLQR around the planned trajectory, initialised with the plan's controls, then
-  applied with its time-varying feedback gains u_t = U_t + K_t (x_t - X_t).
+  applied with its time-varying feedback gains u_t = U_t + K_t (x_t - X_t); optionally re-solved on
+  a receding horizon from each episode's current MuJoCo state (`controller.replan_every`).
 
-The iLQR controller is computed once, on the scene's nominal MuJoCo model, from the plan's start
-state, and then evaluated under randomised physics and start states: that is what the paper's
-baseline did (iLQR around xi_P), and the learned policy also never sees the episode's physics.
-Computing it per episode on the randomised model would be an oracle with privileged physics (and
-100x the compute). It feeds back MuJoCo's full state (velocities, heights, tilts: more than the
-policy observes, which can only help the baseline); with observation noise on, the poses in that
-state are the noisy observed ones.
+The iLQR controller is computed on the scene's nominal MuJoCo model (the plan solve from the plan's
+start state; the receding-horizon solves from the episode's state) and evaluated under randomised
+physics and start states: that is what the paper's baseline did (iLQR around xi_P), and the learned
+policy also never sees the episode's physics. Solving on the randomised model would be an oracle
+with privileged physics. It feeds back MuJoCo's state (more than the policy observes, which can
+only help the baseline); with observation noise on, the poses in that state are the noisy observed ones.
 """
 
 from __future__ import annotations
 
+import time
 from pathlib import Path
 from typing import Protocol
 
@@ -27,7 +28,7 @@ import mujoco
 import numpy as np
 
 from leaper.control.config import ControllerConfig
-from leaper.control.ilqr import ILQRResult, ilqr
+from leaper.control.ilqr import ILQRResult, QuadraticCost, ilqr
 from leaper.control.mujoco_dynamics import MuJoCoDynamics, full_state, tracking_cost
 from leaper.envs.mjcf import build_model, ModelLayout
 from leaper.errors import ArtifactError, LeaperError
@@ -49,20 +50,29 @@ def observed_states(observation: np.ndarray) -> np.ndarray:
     return np.stack([o[..., 0], o[..., 1], np.arctan2(o[..., 2], o[..., 3])], axis=-1)
 
 
+def unwrap_yaw(states: np.ndarray) -> np.ndarray:
+    """C-states [T, 4, 3] with every body's yaw made continuous in time (steps below pi)."""
+    out = np.array(states, dtype=np.float64)
+    out[..., 2] = np.unwrap(out[..., 2], axis=0)
+    return out
+
+
 def plan_reference(plan: Plan, dt: float, horizon: int) -> tuple[np.ndarray, np.ndarray]:
     """The plan per control step: states [horizon+1, 4, 3] and controls [horizon, 3].
 
     A control held k*dt becomes k steps; states between knots are interpolated linearly (exact for
     the hand, which moves at the constant planned velocity). After the plan ends the reference
     holds its last state with zero velocity; a plan longer than the horizon is cut at the horizon.
+    Yaws are unwrapped along the plan (continuous, possibly beyond +-pi): the hand's yaw is an
+    unwrapped hinge in MuJoCo, so a wrapped reference would ask it for a 2 pi turn in one step.
     """
     steps = np.maximum(1, np.rint(plan.durations / dt).astype(int))
-    states, controls = [plan.states[0]], []
+    knots = unwrap_yaw(plan.states)
+    states, controls = [knots[0]], []
     for k, n in enumerate(steps):
-        delta = plan.states[k + 1] - plan.states[k]
-        delta[:, 2] = wrap_angle(delta[:, 2])
+        delta = knots[k + 1] - knots[k]
         for j in range(1, n + 1):
-            states.append(plan.states[k] + delta * (j / n))
+            states.append(knots[k] + delta * (j / n))
             controls.append(plan.controls[k])
     states, controls = np.asarray(states), np.asarray(controls).reshape(-1, 3)
     if len(controls) < horizon:
@@ -116,35 +126,99 @@ class OpenLoopController:
         return np.clip(u, -self.limits, self.limits)
 
 
+def nominal_model(scene: Scene) -> mujoco.MjModel:
+    """The MjModel an env with nominal physics steps: `build_model` plus the randomiser's nominal draw.
+
+    Not `build_model` alone: its contact pairs' second tangential friction is 0.005 (the XML's
+    friction list is one value short), which the env's randomiser overwrites with the pair's
+    friction; iLQR on the bare model planned against cubes that slide 45 cm after a tap.
+    """
+    from leaper.envs.rearrangement import PhysicsRandomiser
+
+    model = build_model(scene)
+    PhysicsRandomiser(scene, model).apply(model, None)
+    return model
+
+
 class ILQRController:
-    """Time-varying LQR feedback around the iLQR-optimised plan (see the module docstring)."""
+    """iLQR around the plan, applied with its time-varying gains; optionally re-solved on a receding horizon.
+
+    The plan solve: iLQR over the whole episode from the plan's start on the nominal model,
+    initialised with the plan's controls (the paper's baseline). With `replan_every` = k > 0, every
+    k steps each episode re-solves the next `window` steps from its current MuJoCo state (still on
+    the nominal model: no privileged physics), warm-started from its previous window (then the plan
+    solve), tracking the plan solve's optimum (X*, U*) with the same weights and, as terminal
+    weight, the plan solve's cost-to-go Hessian at the window's end (the real goal term when the
+    window reaches the episode's end). Every solve is recorded (`info()`).
+    """
 
     name = "ilqr"
 
     def __init__(self, scene: Scene, plan: Plan, cfg: ControllerConfig, progress=None, horizon: int | None = None):
         self.scene = scene
-        model = build_model(scene)
+        self.cfg = cfg
+        model = nominal_model(scene)
         self.layout = ModelLayout(model)
         substeps = int(round(scene.control_dt / scene.config.physics.timestep))
-        self.dynamics = MuJoCoDynamics(model, substeps, cfg.fd_eps, method=cfg.linearization, threads=scene.config.physics.threads)
+        self.dynamics = MuJoCoDynamics(model, substeps, cfg.fd_eps, method=cfg.linearization, threads=scene.config.physics.threads,
+                                       coords=cfg.coords)
         ref_states, ref_controls = plan_reference(plan, scene.control_dt, horizon or scene.horizon)
         x_ref = np.stack([full_state(self.layout, model, s, scene.cube_size) for s in ref_states])
         self.cost = tracking_cost(self.dynamics, scene, cfg, x_ref, ref_controls)
-        lim = scene.action_limits
+        self.limits = scene.action_limits
         self.result: ILQRResult = ilqr(
             self.dynamics, self.cost, x_ref[0], ref_controls, max_iterations=cfg.iterations, tol=cfg.tol,
-            u_min=-lim, u_max=lim, callback=progress,
+            u_min=-self.limits, u_max=self.limits, callback=progress, max_seconds=cfg.max_seconds,
+            regularization=cfg.regularization,
         )
         self.env = None
+        self.windows: list[tuple[int, ILQRResult] | None] = []
+        self.window_solves: list[dict] = []
+        self.act_seconds = 0.0
+        self.episodes = 0
 
     def reset(self, env, mask=None) -> None:
         self.env = env
+        self.windows = [None] * env.num_envs
+        self.episodes += env.num_envs
 
     def info(self) -> dict:
-        r = self.result
-        return {"iterations": r.iterations, "converged": r.converged, "reason": r.reason, "cost_initial": r.costs[0],
-                "cost": r.cost, "seconds": r.seconds, "seconds_per_iteration": r.seconds_per_iteration,
-                "linearize_seconds": r.linearize_seconds}
+        out = {**self.result.summary(), "seconds_per_iteration": self.result.seconds_per_iteration,
+               "coords": self.dynamics.coords, "state_dim": int(self.dynamics.n)}
+        if self.cfg.replan_every:
+            solves = self.window_solves
+            reasons = {}
+            for w in solves:
+                reasons[w["reason"]] = reasons.get(w["reason"], 0) + 1
+            out["windows"] = {
+                "solves": len(solves), "reasons": reasons,
+                "iterations_median": float(np.median([w["iterations"] for w in solves])) if solves else None,
+                "cost_decrease_median": float(np.median([w["cost_decrease"] for w in solves])) if solves else None,
+                "seconds_median": float(np.median([w["seconds"] for w in solves])) if solves else None,
+                "per_solve": solves,
+            }
+        out["act_seconds_per_episode"] = self.act_seconds / max(1, self.episodes)  # batch-lockstep share per episode
+        return out
+
+    def _solve_window(self, t: int, x: np.ndarray, previous: tuple[int, ILQRResult] | None) -> ILQRResult:
+        T = len(self.result.U)
+        H = min(self.cfg.window, T - t)
+        U_nom, X_nom = self.result.U, self.result.X
+        u_init = U_nom[t : t + H].copy()
+        if previous is not None:  # warm start: the rest of the previous window, then the plan solve
+            t0, r = previous
+            rest = r.U[t - t0 :][:H]
+            u_init[: len(rest)] = rest
+        x_ref = X_nom[t : t + H + 1].copy()
+        if t + H == T:  # the window reaches the end: the task's own terminal term (goal centre)
+            x_ref[-1], Q_f = self.cost.x_ref[T], self.cost.Q_f
+        else:
+            Q_f = self.result.Vxx[t + H] if self.result.Vxx is not None else self.cost.Q[t + H]
+        cost = QuadraticCost(Q=self.cost.Q[t : t + H], R=self.cost.R[t : t + H], Q_f=Q_f, x_ref=x_ref, u_ref=U_nom[t : t + H])
+        r = ilqr(self.dynamics, cost, x, u_init, max_iterations=self.cfg.window_iterations, tol=self.cfg.tol,
+                 u_min=-self.limits, u_max=self.limits, regularization=self.cfg.regularization)
+        self.window_solves.append({"t": t, "steps": H, **r.summary()})
+        return r
 
     def feedback_state(self, i: int, observed: np.ndarray) -> np.ndarray:
         """Env i's MuJoCo state; with observation noise on, its planar poses are the observed (noisy) ones.
@@ -171,8 +245,21 @@ class ILQRController:
     def act(self, obs, t):
         if self.env is None:
             raise LeaperError("ILQRController.act before reset(env)")
+        t0 = time.perf_counter()
         observed = observed_states(obs["observation"])
-        return np.stack([self.result.control(t, self.feedback_state(i, observed[i])) for i in range(len(observed))])
+        k, T = self.cfg.replan_every, len(self.result.U)
+        out = []
+        for i in range(len(observed)):
+            x = self.feedback_state(i, observed[i])
+            if k and t % k == 0 and t < T:
+                self.windows[i] = (t, self._solve_window(t, x, self.windows[i]))
+            w = self.windows[i]
+            if w is not None and t - w[0] < len(w[1].U):
+                out.append(w[1].control(t - w[0], x))
+            else:
+                out.append(self.result.control(t, x))
+        self.act_seconds += time.perf_counter() - t0
+        return np.stack(out)
 
 
 def plan_horizon(scene: Scene, plan: Plan) -> int:

@@ -2,10 +2,16 @@
 
 `step` works on MuJoCo's full state x = (qpos [nq], qvel [nv]); the cubes' free joints hold
 quaternions, so differences are tangent vectors (`mj_differentiatePos`). iLQR's cost, Jacobians
-and gains use the planar tangent coordinates only: (x, y, yaw) of the 4 bodies and their rates,
-24 of MuJoCo's 2 nv = 42. Heights and tilts are held by the table's contact; the plan (SE(2)
-poses) says nothing about them, and their stiff resting contact sits exactly on the contact
-boundary at a reset, where `mjd_transitionFD` gave entries of 1e21 (measured).
+and gains use planar tangent coordinates only: `coords="pose"` (default) the (x, y, yaw) of the
+4 bodies (12 of MuJoCo's 2 nv = 42), `coords="full"` also their rates (24). Heights and tilts are
+held by the table's contact; the plan (SE(2) poses) says nothing about them, and their stiff
+resting contact sits exactly on the contact boundary at a reset, where `mjd_transitionFD` gave
+entries of 1e21 (measured). Rates at the 0.1 s control boundaries are set by the hand's servo
+and the table's friction, and their columns carried the blow-up through contact: on Env 1's
+88-step plan the full 5 mm Jacobians had spectral radius up to 7.1 (1 mm: 55), the pose-only
+2 mm ones at most 2.7, with a lighter-tailed one-step prediction error (90th percentile 0.07 vs
+0.18 for 2 mm hand perturbations). Pose-only differences also skip the columns of bodies clear
+of all contact (`engaged`), which are the identity: 1.6x fewer rollouts on that plan.
 
 Linearisation, measured on a PC-RRT-like Env 1 push (prediction of the pose change for random
 1-10 mm perturbations; /tmp scripts, summarised in the README):
@@ -20,6 +26,8 @@ Linearisation, measured on a PC-RRT-like Env 1 push (prediction of the pose chan
 """
 
 from __future__ import annotations
+
+import copy
 
 import mujoco
 import numpy as np
@@ -39,7 +47,10 @@ class MuJoCoDynamics:
     or "step" (finite differences of the whole control step, batched through `mujoco.rollout`).
     """
 
-    def __init__(self, model: mujoco.MjModel, substeps: int, fd_eps: float = 1e-6, method: str = "step", threads: int = 2):
+    def __init__(self, model: mujoco.MjModel, substeps: int, fd_eps: float = 1e-6, method: str = "step", threads: int = 2,
+                 coords: str = "full"):
+        if coords not in ("full", "pose"):
+            raise ValueError(f"coords must be 'full' or 'pose', got {coords!r}")
         if model.na:
             raise ValueError("actuator activations are not part of this state; the scene's actuators have none")
         if method not in ("chain", "step"):
@@ -50,8 +61,14 @@ class MuJoCoDynamics:
         self.eps = float(fd_eps)
         self.method = method
         self.nq, self.nv, self.nu = model.nq, model.nv, model.nu
-        dofs = np.concatenate(pose_dofs(model))
-        self.planar = np.concatenate([dofs, self.nv + dofs])  # indices into the 2 nv tangent vector
+        self._pose_dofs = np.stack(pose_dofs(model))  # [4 bodies, 3]
+        dofs = self._pose_dofs.ravel()
+        # Indices into the 2 nv tangent vector. "pose" drops the rates: at the 0.1 s control boundaries
+        # they are not free state (the servo sets the hand's within ~5 ms, table friction stops a
+        # released cube within ~0.1 s), and their contact-impulse columns were what made the full
+        # Jacobians explode (see the module docstring).
+        self.coords = coords
+        self.planar = dofs if coords == "pose" else np.concatenate([dofs, self.nv + dofs])
         self.target_qpos = int(model.jnt_qposadr[model.joint(f"{BODIES[TARGET]}_free").id])  # x, y, z, quaternion
         self.n = len(self.planar)
         self._A = np.zeros((2 * self.nv, 2 * self.nv))
@@ -59,6 +76,20 @@ class MuJoCoDynamics:
         self._datas = [mujoco.MjData(model) for _ in range(max(1, threads))]
         self._spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
         self.u_max = model.actuator_ctrlrange[:, 1].copy()
+        # Which body each tangent column moves (hand, target, cube 2, cube 3), for `engaged`.
+        bodies = [model.body("hand").id] + [model.body(name).id for name in BODIES[1:]]
+        self._col_body_ids = bodies
+        self._body_slot = {b: i for i, b in enumerate(bodies)}
+        self._col_body = np.tile(np.repeat(np.arange(len(bodies)), 3), len(self.planar) // 12)
+        self.dense = False  # True: perturb every column (the reference `engaged` is tested against)
+        # A copy whose contact pairs fire within `contact_margin`: a geometric proximity probe, never stepped.
+        # The margin covers the eps perturbation and 5 substeps of travel at the hand's top speed.
+        self.contact_margin = 2 * self.eps + 0.01
+        self._probe_model = copy.deepcopy(model)
+        self._probe_model.pair_margin[:] = self.contact_margin
+        self._probe_model.pair_gap[:] = 0.0
+        self._probe = mujoco.MjData(self._probe_model)
+        self.table_geom = model.geom("table").id
 
     def set_state(self, x: np.ndarray) -> None:
         d = self.data
@@ -121,39 +152,85 @@ class MuJoCoDynamics:
         return A, B
 
     def _whole_step(self, X, U):
-        """Central differences of the whole control step, all T steps x (1 + 2 (n + nu)) rollouts in one batch."""
+        """Central differences of the whole control step, all perturbed rollouts of all T steps in one batch.
+
+        With pose coordinates a body that stays clear of every other body and wall throughout the
+        nominal step (`engaged`) gets the identity column without rollouts: shifting a free or
+        resting body on the homogeneous table shifts where it ends by the same amount, and the
+        eps-perturbations of the others cannot reach it. In free-space steps this leaves only the
+        6 control rollouts (tested equal to the dense differences).
+        """
         T, n, nu, eps = len(U), self.n, self.nu, self.eps
-        k = 1 + 2 * (n + nu)
-        starts = np.empty((T, k, len(X[0])))
-        controls = np.repeat(U[:, None, :], k, axis=1)
         # Control perturbations stay inside the ctrlrange (MuJoCo clamps beyond it): one-sided at a limit.
         u_hi = np.minimum(U + eps, self.u_max)
         u_lo = np.maximum(U - eps, -self.u_max)
+        engaged = self.engaged(X, U) if (self.coords == "pose" and not self.dense) else np.ones((T, len(self._col_body_ids)), bool)
+        starts, controls, cols = [], [], []
         for t in range(T):
-            starts[t, :] = X[t]
-            for j in range(n):
+            starts.append(X[t])
+            controls.append(U[t])
+            cols.append([j for j in range(n) if engaged[t, self._col_body[j]]])
+            for j in cols[t]:
                 e = np.zeros(n)
                 e[j] = eps
-                starts[t, 1 + 2 * j] = self.perturb(X[t], e)
-                starts[t, 2 + 2 * j] = self.perturb(X[t], -e)
+                starts += [self.perturb(X[t], e), self.perturb(X[t], -e)]
+                controls += [U[t], U[t]]
             for j in range(nu):
-                controls[t, 1 + 2 * (n + j), j] = u_hi[t, j]
-                controls[t, 2 + 2 * (n + j), j] = u_lo[t, j]
-        init = np.stack([self._physics_state(x) for x in starts.reshape(T * k, -1)])
-        ctrl = np.repeat(controls.reshape(T * k, 1, nu), self.substeps, axis=1)
-        from mujoco import rollout
-
-        states, _ = rollout.rollout(self.model, self._datas, init, ctrl)
-        final = states[:, -1, 1 : 1 + self.nq + self.nv].reshape(T, k, -1)  # FULLPHYSICS: time, qpos, qvel, ...
+                hi, lo = U[t].copy(), U[t].copy()
+                hi[j], lo[j] = u_hi[t, j], u_lo[t, j]
+                starts += [X[t], X[t]]
+                controls += [hi, lo]
+        final = self._final_states(np.stack(starts), np.stack(controls))
         A = np.empty((T, n, n))
         B = np.empty((T, n, nu))
+        i = 0
         for t in range(T):
-            base = final[t, 0]
-            d = np.stack([self.diff(final[t, i], base) for i in range(1, k)], axis=1)
-            A[t] = (d[:, 0 : 2 * n : 2] - d[:, 1 : 2 * n : 2]) / (2 * eps)
+            k = 1 + 2 * (len(cols[t]) + nu)
+            block = final[i : i + k]
+            i += k
+            base = block[0]
+            d = np.stack([self.diff(block[r], base) for r in range(1, k)], axis=1)
+            A[t] = np.eye(n)
+            m = 2 * len(cols[t])
+            A[t][:, cols[t]] = (d[:, 0:m:2] - d[:, 1:m:2]) / (2 * eps)
             span = np.maximum(u_hi[t] - u_lo[t], 1e-12)
-            B[t] = (d[:, 2 * n :: 2] - d[:, 2 * n + 1 :: 2]) / span
+            B[t] = (d[:, m::2] - d[:, m + 1 :: 2]) / span
         return A, B
+
+    def _final_states(self, X: np.ndarray, U: np.ndarray, all_substeps: bool = False) -> np.ndarray:
+        """(qpos, qvel) after one control step from each X[i] under U[i], batched through `mujoco.rollout`."""
+        from mujoco import rollout
+
+        init = np.stack([self._physics_state(x) for x in X])
+        ctrl = np.repeat(U[:, None, :], self.substeps, axis=1)
+        states, _ = rollout.rollout(self.model, self._datas, init, ctrl)
+        states = states[..., 1 : 1 + self.nq + self.nv]  # FULLPHYSICS: time, qpos, qvel, ...
+        return states if all_substeps else states[:, -1]
+
+    def engaged(self, X: np.ndarray, U: np.ndarray, every: int = 5) -> np.ndarray:
+        """[T, 4] bool: does body b (hand, target, cube 2, cube 3) come within `contact_margin` of another
+        body or a wall at any `every`-th substep of the nominal step from X[t] under U[t]?"""
+        traj = self._final_states(X, U, all_substeps=True)  # [T, substeps, nq + nv]
+        out = np.zeros((len(X), len(self._col_body_ids)), dtype=bool)
+        # A sliding cube counts as engaged too: its box-on-table friction (pyramidal cones in the box's
+        # frame) is not rotation invariant, so its yaw column is measurably not the identity (1.1 seen).
+        speed = np.abs(traj[:, :, self.nq + self._pose_dofs[1:]]).max(axis=(1, 3))  # [T, 3 cubes]
+        out[:, 1:] = speed > 0.02  # m/s or rad/s; slower creep keeps its identity column to ~1e-2 (tested)
+        m, d = self._probe_model, self._probe
+        for t in range(len(X)):
+            for q in [X[t][: self.nq], *traj[t, every - 1 :: every, : self.nq]]:
+                d.qpos[:] = q
+                mujoco.mj_kinematics(m, d)
+                mujoco.mj_collision(m, d)
+                for c in d.contact[: d.ncon]:
+                    g1, g2 = int(c.geom[0]), int(c.geom[1])
+                    if self.table_geom in (g1, g2):
+                        continue  # the table's support is shift-invariant
+                    for g in (g1, g2):
+                        b = self._body_slot.get(int(m.geom_bodyid[g]))
+                        if b is not None:
+                            out[t, b] = True
+        return out
 
     def _physics_state(self, x):
         d = self._datas[0]
@@ -200,7 +277,8 @@ def tracking_cost(dynamics: MuJoCoDynamics, scene: Scene, cfg: ControllerConfig,
     """
     weights = [cfg.w_hand, cfg.w_target, cfg.w_cubes, cfg.w_cubes]
     pose = np.concatenate([[w / 0.01**2, w / 0.01**2, cfg.w_yaw * w / 0.1**2] for w in weights])
-    q = np.concatenate([pose, np.full(len(pose), cfg.w_velocity / 0.1**2)])
+    rates = np.full(len(pose), cfg.w_velocity / 0.1**2)
+    q = pose if dynamics.coords == "pose" else np.concatenate([pose, rates])
     q_f = q.copy()
     q_f[3 * TARGET : 3 * TARGET + 2] += cfg.w_terminal / 0.01**2
     x_ref = np.array(x_ref, dtype=np.float64)
