@@ -38,8 +38,13 @@ def test_wall_target_contact_uses_the_geometric_mean_of_the_sampled_frictions(sc
 
 
 def test_nominal_pairs_have_the_nominal_friction(scene3):
+    """Both tangential directions, in the compiled model itself (iLQR's dynamics use it) and in the env."""
+    from leaper.envs.mjcf import build_model
+
     env = RearrangementEnv(scene3, num_envs=1, seed=0, randomise=False, threads=1)
-    np.testing.assert_allclose(env.models[0].pair_friction[:, 0], 0.5)
+    for model in (build_model(scene3), env.models[0]):
+        np.testing.assert_allclose(model.pair_friction[:, :2], 0.5)
+        np.testing.assert_allclose(model.pair_friction[:, 2:], [[0.005, 0.0001, 0.0001]] * model.npair)
 
 
 def test_hand_and_cubes_stay_on_the_table(scene1):

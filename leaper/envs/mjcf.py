@@ -34,7 +34,7 @@ from leaper.scene import BODIES, HAND, Scene
 _NOCOLLIDE = 'contype="0" conaffinity="0"'
 _HAND_CLEARANCE = 0.002
 _RIM_THICKNESS = 0.05
-_PAIR_REST = "0.005 0.005 0.0001 0.0001"  # torsional and rolling friction of every pair, as the geoms had
+_PAIR_REST = "0.005 0.0001 0.0001"  # torsional and the two rolling frictions of every pair, as the geoms had
 
 
 def pair_friction(mu_a, mu_b):
@@ -116,7 +116,7 @@ def scene_mjcf(scene: Scene) -> str:
     nominal = {"table": c.table.friction, **{r: c.table.friction for r in RIM}, **{n: c.cubes.friction for n in BODIES[1:]},
                **{f"hand{i}": c.hand.friction for i in range(len(boxes))}, **{f"wall{i}": c.table.friction for i in range(len(scene.walls))}}
     pairs = "\n".join(
-        f'    <pair geom1="{a}" geom2="{b}" condim="3" friction="{_f(float(pair_friction(nominal[a], nominal[b])))} {_PAIR_REST}"/>'
+        f'    <pair geom1="{a}" geom2="{b}" condim="3" friction="{_f(*[float(pair_friction(nominal[a], nominal[b]))] * 2)} {_PAIR_REST}"/>'
         for a, b in contact_pairs(scene)
     )
     return f"""<mujoco model="leaper_{scene.name}">
