@@ -16,6 +16,7 @@ import tempfile
 from dataclasses import asdict
 from pathlib import Path
 
+from leaper.cli.common import INFO_FLAGS
 from leaper.errors import ArtifactError, ConfigError
 
 RESUMED_CONFIG = "resumed_run"
@@ -30,16 +31,22 @@ def _overrides(argv: list[str]):
         return None  # the normal validation reports the syntax error
 
 
+def _resumes(run: Path) -> list[tuple[int, Path]]:
+    """The run's earlier resumes, `.hydra/resume-<k>/`, in order."""
+    found = [(p.name.split("-", 1)[1], p) for p in (run / ".hydra").glob("resume-*")]
+    return sorted((int(k), p) for k, p in found if k.isdigit())
+
+
 def saved_config(run: Path) -> Path:
     """The config the run last ran with: its latest resume's, else the original `.hydra/config.yaml`."""
-    resumes = sorted((run / ".hydra").glob("resume-*/config.yaml"), key=lambda p: int(p.parent.name.split("-")[1]))
-    return resumes[-1] if resumes else run / ".hydra" / "config.yaml"
+    latest = [p / "config.yaml" for _, p in _resumes(run) if (p / "config.yaml").is_file()]
+    return latest[-1] if latest else run / ".hydra" / "config.yaml"
 
 
 def resume_argv(argv: list[str]) -> list[str]:
     """argv unchanged unless it resumes one run; then argv that composes from the run's saved config."""
-    if "-m" in argv or "--multirun" in argv or any(a.startswith(("--help", "-h", "--cfg", "-c", "--info")) for a in argv):
-        return argv
+    if "-m" in argv or "--multirun" in argv or any(a.split("=", 1)[0] in INFO_FLAGS for a in argv):
+        return argv  # sweep jobs continue through train.auto_resume; information flags run nothing
     parsed = _overrides(argv)
     if parsed is None:
         return argv
@@ -73,7 +80,7 @@ def resume_argv(argv: list[str]) -> list[str]:
     folder = Path(tempfile.mkdtemp(prefix="leaper-resume-"))
     atexit.register(shutil.rmtree, folder, ignore_errors=True)
     shutil.copyfile(config, folder / f"{RESUMED_CONFIG}.yaml")
-    k = 1 + max((int(p.name.split("-")[1]) for p in (run / ".hydra").glob("resume-*") if p.name.split("-")[1].isdigit()), default=0)
+    k = 1 + max((k for k, _ in _resumes(run)), default=0)
     new = ["--config-dir", str(folder), "--config-name", RESUMED_CONFIG, f"hydra.run.dir={run}",
            f"hydra.output_subdir=.hydra/resume-{k}", "hydra.job.name=train", *kept]
     report_changes(run, config, new)
