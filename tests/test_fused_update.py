@@ -84,11 +84,15 @@ def assert_same(a: Agent, b: Agent, rtol=1e-4, atol=1e-5) -> None:
         torch.testing.assert_close(pb[k], pa[k], rtol=rtol, atol=atol, msg=lambda m, k=k: f"{k} (worst {worst}): {m}")
 
 
-@pytest.mark.parametrize("hidden,layers,batch,n", [(64, 2, 32, 20), (256, 3, 256, 10)])
-def test_fused_update_equals_torchrl_eager_update(hidden, layers, batch, n):
+@pytest.mark.parametrize("hidden,layers,batch,n,compile", [(64, 2, 32, 20, False), (256, 3, 256, 10, False),
+                                                         pytest.param(32, 2, 16, 6, True, marks=pytest.mark.slow)])
+def test_fused_update_equals_torchrl_eager_update(hidden, layers, batch, n, compile):
+    """agent.compile=true is tested on small networks only: its compile took ~4 minutes on the loaded 2-core machine."""
     torch.set_num_threads(1)
     cfg = AgentConfig(hidden=hidden, layers=layers, batch_size=batch, action_l2=1.0).validate()
     eager, fused = agents(cfg)
+    if compile:
+        fused.fused.__init__(fused.loss, fused.actor_opt, fused.critic_opt, compile=True)
     buffer = make_her_buffer(reward, 10_000, batch, k=4)
     buffer.extend(random_episodes(50, seed=1))
     batches = [buffer.sample() for _ in range(n)]

@@ -129,3 +129,15 @@ def test_loss_target_is_clipped_bellman_backup_and_actor_loss_has_l2():
     out = agent.loss(td)
     assert out["target_value"].item() == pytest.approx(-1.0)  # r + gamma * 0: done (a time limit) still bootstraps
     assert out["action_l2"].item() > 0
+
+
+def test_train_device_goes_through_the_one_code_path():
+    """train.device=cpu: the agent, its collector policy and the evaluation policy live on the CPU,
+    and the evaluation policy shares the agent's weights (on another device it gets host copies)."""
+    torch.set_num_threads(1)
+    trainer = reach_trainer(episodes=8, device="cpu")
+    assert trainer.agent.device == torch.device("cpu")
+    net = trainer.policy().net
+    assert net.actor is trainer.agent.actor.module and net.o_norm is trainer.agent.o_norm
+    trainer.train()
+    assert trainer.counters["updates"] == 2 * 20  # two cycles of updates_per_cycle, through Agent.update_cycle

@@ -18,3 +18,5 @@ buffer_size: 1000000       # replay capacity in transitions
 update: fused              # how the cycle's gradient steps run, same algorithm either way: fused = one HER sample per
                            # cycle and a hand-written backward without autograd (ddpg.FusedHERDDPGUpdate, tested to give
                            # HERDDPGLoss's parameters); torchrl = TorchRL's HERDDPGLoss + autograd per step (the reference)
+compile: false             # fused only: torch.compile each step's gradient math (inductor); same numbers (tested), but only
+                           # +7 % updates per CPU second here after a first compile of ~3 minutes (loaded 2-core machine)

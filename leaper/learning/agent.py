@@ -85,7 +85,7 @@ class Agent(nn.Module):
         self.random_action = EGreedyModule(spec, eps_init=float(cfg.random_eps), eps_end=float(cfg.random_eps))
         self.noise.to(self.device)
         self.random_action.to(self.device)
-        self.fused = FusedHERDDPGUpdate(self.loss, self.actor_opt, self.critic_opt)
+        self.fused = FusedHERDDPGUpdate(self.loss, self.actor_opt, self.critic_opt, compile=cfg.compile)
 
     def policy(self, explore: bool) -> TensorDictSequential:
         """The behaviour policy (explore) or the deterministic one, reading observation and desired goal."""

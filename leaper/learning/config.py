@@ -65,6 +65,7 @@ class AgentConfig:
     # fused: the cycle's updates in one call without autograd (ddpg.FusedHERDDPGUpdate); torchrl: HERDDPGLoss
     # with autograd, one call per update (the reference the fused path is tested against). Same algorithm.
     update: str = "fused"
+    compile: bool = False  # fused only: torch.compile each step's math (+7 % here, after a first compile of minutes)
 
     def validate(self) -> "AgentConfig":
         for key in ("hidden", "layers", "batch_size", "buffer_size"):

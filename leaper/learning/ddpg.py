@@ -168,6 +168,39 @@ def mlp_backward(d: torch.Tensor, inputs: list[torch.Tensor], layers: Linears, g
     return d[r].mm(layers[0][0][:, c])
 
 
+def fused_step_grads(og: torch.Tensor, action: torch.Tensor, y: torch.Tensor, actor: Linears, critic: Linears,
+                     action_l2: float):
+    """One step's gradients as FusedHERDDPGUpdate computes them, written as one pure function for
+    `torch.compile` (agent.compile): returns actor and critic (weight, bias) gradients, and the
+    step's Q values [data; policy], policy actions and TD errors."""
+    B, dog = og.shape
+    h, a_in = og, [og]
+    for w, b in actor[:-1]:
+        h = torch.relu(h @ w.t() + b)
+        a_in.append(h)
+    pi = torch.tanh(h @ actor[-1][0].t() + actor[-1][1])
+    x = torch.cat([torch.cat([og, action], 1), torch.cat([og, pi], 1)], 0)
+    h, c_in = x, [x]
+    for w, b in critic[:-1]:
+        h = torch.relu(h @ w.t() + b)
+        c_in.append(h)
+    q = h @ critic[-1][0].t() + critic[-1][1]
+    err = q[:B] - y
+    d = torch.cat([err * (2.0 / B), torch.full_like(err, -1.0 / B)], 0)
+    g_critic = []
+    for i in range(len(critic) - 1, -1, -1):
+        g_critic.append((d[:B].t() @ c_in[i][:B], d[:B].sum(0)))
+        if i > 0:
+            d = torch.where(c_in[i] > 0, d @ critic[i][0], 0.0)
+    d = (d[B:] @ critic[0][0][:, dog:] + pi * (2.0 * action_l2 / (B * pi.shape[1]))) * (1 - pi * pi)
+    g_actor = []
+    for i in range(len(actor) - 1, -1, -1):
+        g_actor.append((d.t() @ a_in[i], d.sum(0)))
+        if i > 0:
+            d = torch.where(a_in[i] > 0, d @ actor[i][0], 0.0)
+    return g_actor[::-1], g_critic[::-1], q, pi, err
+
+
 class FusedHERDDPGUpdate:
     """A cycle of HERDDPGLoss updates with the agent's optimisers, without autograd (see module doc).
 
@@ -175,13 +208,16 @@ class FusedHERDDPGUpdate:
     inputs of n batches stacked batch after batch ([n * B, ...]) and makes n gradient steps.
     """
 
-    def __init__(self, loss: HERDDPGLoss, actor_opt: torch.optim.Optimizer, critic_opt: torch.optim.Optimizer):
+    def __init__(self, loss: HERDDPGLoss, actor_opt: torch.optim.Optimizer, critic_opt: torch.optim.Optimizer,
+                 compile: bool = False):
         self.loss, self.actor_opt, self.critic_opt = loss, actor_opt, critic_opt
         self.actor_net = loss.actor_network.module.net
         self.critic_net = loss.value_network.module.net
         self.gamma, self.action_l2 = loss.gamma, loss.action_l2
         self._grads: dict[int, torch.Tensor] = {}
         self.direct_adam = True  # False: Adam.step() per optimiser (the benchmark measures what the shortcut buys)
+        # agent.compile: each step's math compiled (inductor) as one function; compiled on the first call
+        self.compiled = torch.compile(fused_step_grads, fullgraph=True, dynamic=False) if compile else None
 
     def _grad_buffers(self, layers: Linears) -> Linears:
         """Persistent .grad tensors of these parameters (re-attached if someone set .grad to None)."""
@@ -250,6 +286,8 @@ class FusedHERDDPGUpdate:
         # TD0Estimator: r + gamma * (1 - terminated) * Q'(s', pi'(s')), then HERDDPGLoss's clip.
         y = clip_target(reward + gamma * not_terminated * self.targets(torch.cat([next_o_n, next_g_n], 1)), self.gamma)
         og = torch.cat([o_n, g_n], 1)
+        if self.compiled is not None:
+            return self._compiled_steps(og, action, y, actor, critic, n)
         N, dog = og.shape
         B, da = N // n, action.shape[1]
         # The critic's input of every step: [data actions; policy actions (written at each step)].
@@ -282,4 +320,23 @@ class FusedHERDDPGUpdate:
             self._step(adam)
             if adam is None:
                 adam = self._adam_plan()
+        return out
+
+    def _compiled_steps(self, og, action, y, actor: Linears, critic: Linears, n: int) -> dict[str, torch.Tensor]:
+        """The steps with `fused_step_grads` compiled: fresh gradient tensors each step become .grad."""
+        B = og.shape[0] // n
+        params = [p for pair in actor + critic for p in pair]
+        actor_d = [(w.detach(), b.detach()) for w, b in actor]
+        critic_d = [(w.detach(), b.detach()) for w, b in critic]
+        out: dict[str, torch.Tensor] = {}
+        for i in range(n):
+            rows = slice(i * B, (i + 1) * B)
+            g_actor, g_critic, q, pi, err = self.compiled(og[rows], action[rows], y[rows], actor_d, critic_d, self.action_l2)
+            for p, g in zip(params, [g for pair in g_actor + g_critic for g in pair]):
+                p.grad = g
+            if i == n - 1:
+                l2 = self.action_l2 * pi.pow(2).mean()
+                out = {"loss_value": err.pow(2).mean(), "loss_actor": -q[B:].mean() + l2, "pred_value": q[:B].mean(),
+                       "target_value": y[rows].mean(), "action_l2": l2}
+            self._step(self._adam_plan())
         return out
