@@ -27,6 +27,7 @@ def test_plan_writes_checked_plan_and_recordings(tmp_path):
     assert meta["goal_distance_m"] <= scene.goal_radius
     with np.load(out / "plan.npz", allow_pickle=False) as z:
         assert z["states"].dtype == np.float64 and z["states"].shape == (len(plan) + 1, 4, 3)
+        assert str(z["env"]) == "env2" and str(z["scene_hash"]) == scene.hash  # its identity, without plan.json
     chunks = rr.chunk.RrdReader(str(out / "plan.rrd")).stream().to_chunks()
     entities = {c.entity_path for c in chunks}
     assert {"/plan/tree/target", "/plan/tree/hand", "/plan/path/target", "/world/bodies", "/world/walls"} <= entities
