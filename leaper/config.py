@@ -35,6 +35,7 @@ class PlanCommand:
     def validate(self) -> "PlanCommand":
         check_seed("seed", self.seed)
         check_scene(self.env)
+        check_planner_start(self.env, self.planner)
         return self
 
 
@@ -57,6 +58,8 @@ class TrainCommand:
                 raise ConfigError(f"reset.{key}={getattr(self.reset, key):g}: {key} resets exist only in the CartPole study "
                                   "(`leaper ablate`); leaper train mixes plan states (reset.alpha) with the start distribution S")
         check_scene(self.env)
+        if self.reset.alpha > 0 and not self.reset.plan:  # the job plans (or reads the plan cache) first
+            check_planner_start(self.env, self.planner)
         return self
 
 
@@ -76,6 +79,8 @@ class EvalCommand:
         check_seed("seed", self.seed)
         check_seed("plan_seed", self.plan_seed)
         check_scene(self.env)
+        if self.controller.name != "policy" and self.plan is None:  # the cached plan, made if missing
+            check_planner_start(self.env, self.planner)
         return self
 
 
@@ -158,6 +163,18 @@ def validate(obj) -> None:
             validate(v)
     if hasattr(obj, "validate"):
         obj.validate()
+
+
+def check_planner_start(env: EnvConfig, planner: PlannerConfig) -> None:
+    """x_I as the planner sees it (planner.clearance keeps cubes off the walls): refused now, not after the run folder."""
+    from leaper.planning.physics import PushingModel
+    from leaper.scene import Scene
+
+    scene = Scene(env)
+    problem = PushingModel(scene, planner.contact, planner.substeps, planner.clearance).problem(list(scene.x_I.reshape(-1)))
+    if problem is not None:
+        raise ConfigError(f"the start configuration x_I of {scene.name} is invalid for the planner: {problem} "
+                          f"(planner.clearance={planner.clearance:g} m); move the bodies in the scene file or lower planner.clearance")
 
 
 def scene_config(scene: str | Path = "env1", overrides: Sequence[str] = ()) -> EnvConfig:

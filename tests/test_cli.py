@@ -54,6 +54,8 @@ def test_command_help_shows_its_config_groups(tmp_path, cmd):
         (["eval", "plan_seed=-2"], "plan_seed=-2: seeds must be integers >= 0"),
         (["plan", "env.goal.position=[0.5,1.2]"], "env.goal.position=[0.5, 1.2] of scene env1 is off the table [0, 1] x [0, 0.8]"),
         (["train", "env=env2", "env.cubes.others=[[0.5,0.42,0.0],[0.61,0.47,0.0]]"], "cube2 overlaps a wall; fix the poses"),
+        (["plan", "env=env2", "env.cubes.others=[[0.4,0.33,0.0],[0.76,0.58,-0.2]]"],
+         "invalid for the planner: a cube within planner.clearance of a wall (planner.clearance=0.02 m)"),
         (["train", "reset.uniform=0.2"], "reset.uniform=0.2: uniform resets exist only in the CartPole study (`leaper ablate`)"),
         (["train", "reset.optimal=0.1"], "reset.optimal=0.1: optimal resets exist only in the CartPole study"),
         (["train", "-m", "seed=0,-1"], "seed=-1"),
