@@ -2,6 +2,7 @@
 
     leaper plan env=env2 planner.contact=weld seed=3
     leaper plan env=env3 planner.algorithm=kpiece planner.time_limit=120
+    leaper plan --config-dir ~/my_scenes env=mine planner.contact=weld   # a scene file ~/my_scenes/env/mine.yaml
 """
 
 from leaper.cli.common import hydra_command

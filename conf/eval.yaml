@@ -30,6 +30,7 @@ hydra:
         leaper eval controller=policy checkpoint=outputs/train/<date>/<time>
         leaper eval controller=open_loop plan=outputs/plan/<date>/<time>/plan.npz eval.episodes=100
         leaper eval -m controller=open_loop,ilqr env=env1,env2,env3
+        leaper eval --config-dir ~/my_scenes env=mine checkpoint=<its train run> env.randomisation.enabled=false
 
       Run folder: hydra.run.dir=<dir>; sweeps: -m with hydra/launcher=joblib|submitit_local|slurm|ray.
       Powered by Hydra (https://hydra.cc). Use --hydra-help to view Hydra specific help.

@@ -17,6 +17,7 @@ hydra:
         leaper plan env=env2 planner.contact=weld seed=3
         leaper plan env=env3 planner.algorithm=kpiece planner.time_limit=120
         leaper plan -m env=env1,env2,env3 planner.contact=quasistatic,weld seed=0,1,2 hydra/launcher=joblib
+        leaper plan --config-dir ~/my_scenes env=mine planner.contact=weld   # your scene: ~/my_scenes/env/mine.yaml
 
       Run folder: hydra.run.dir=<dir>; sweeps: -m with hydra/launcher=joblib|submitit_local|slurm|ray.
       Powered by Hydra (https://hydra.cc). Use --hydra-help to view Hydra specific help.
