@@ -132,3 +132,22 @@ def test_report_of_nothing_is_an_error(tmp_path):
     r = subprocess.run([sys.executable, "-m", "leaper.cli.main", "report", str(tmp_path)], capture_output=True, text=True, timeout=60)
     assert r.returncode != 0 and "no run folders" in r.stderr and len(r.stderr.strip().splitlines()) == 1
     assert not (tmp_path / "report").exists()
+
+
+def test_the_plan_frontier_is_reported_for_runs_that_record_it(tmp_path):
+    """Runs with plan_frontier in metrics.csv get the frontier figure and its last value per method."""
+    from leaper.analysis.report import build_report
+
+    for mode, fronts in (("uniform", [100, 95, 90]), ("frontier", [100, 70, 40])):
+        for seed in (0, 1):
+            rows = ["episodes,env_steps,updates,wall_s,success_rate,plan_frontier,plan_states"]
+            rows += [f"{100 * k},{100 * k},{100 * k},{k},0.0,{f - 10 * seed},100" for k, f in enumerate(fronts)]
+            cfg = {"env": {"name": "env3"}, "reset": {"alpha": 0.5, "plan": None, "plan_sampling": mode}, "seed": seed}
+            make_run(tmp_path / mode / str(seed), "train", cfg,
+                     {"metrics.csv": "\n".join(rows) + "\n", "eval.json": eval_json("env3", "policy", 0.0)})
+    curves = {c.method: c for c in agg.learning_curves(find_runs([tmp_path]), "plan_frontier_fraction")}
+    assert set(curves) == {"QS LeaPER [reset.plan_sampling=frontier]", "QS LeaPER [reset.plan_sampling=uniform]"}
+    np.testing.assert_allclose(curves["QS LeaPER [reset.plan_sampling=frontier]"].mean, [0.95, 0.65, 0.35])
+    text = build_report([tmp_path], tmp_path / "report").read_text()
+    assert "## Plan-state frontier" in text and (tmp_path / "report" / "plan_frontier.png").is_file()
+    assert "| env3 | QS LeaPER [reset.plan_sampling=frontier] | 2 | 200 | 0.35 |" in text

@@ -32,10 +32,13 @@ class Curve:
     seeds: int
 
 
-def learning_curves(train_runs: list[Run]) -> list[Curve]:
+def learning_curves(train_runs: list[Run], key: str = "success_rate") -> list[Curve]:
+    """Per env and method, `key` of metrics.csv (success_rate; or plan_frontier_fraction, below) vs episodes."""
     groups: dict[tuple[str, str], list[list[dict]]] = defaultdict(list)
     for run in train_runs:
         rows = run.metrics()
+        if rows and key == "plan_frontier_fraction":
+            rows = [{**r, key: r["plan_frontier"] / r["plan_states"]} for r in rows if r.get("plan_states")]
         if rows:
             groups[(run.env, run.method)].append(rows)
     curves = []
@@ -44,7 +47,7 @@ def learning_curves(train_runs: list[Run]) -> list[Curve]:
         grid = sorted(set.intersection(*(set(r["episodes"] for r in rows) for rows in seeds)))
         if not grid:
             continue
-        table = np.array([[{r["episodes"]: r["success_rate"] for r in rows}[e] for e in grid] for rows in seeds])
+        table = np.array([[{r["episodes"]: r[key] for r in rows}[e] for e in grid] for rows in seeds])
         mean, low, high = mean_ci(table)
         curves.append(Curve(env, method, np.array(grid), mean, low, high, len(seeds)))
     return curves

@@ -1,7 +1,7 @@
 """`leaper report`: the paper's figures and tables from run and multirun folders.
 
 Writes into one output folder (built in a temporary folder and renamed into place, so a failed
-report never leaves a half-written one): `report.md`, `learning_curves.png/.svg`,
+report never leaves a half-written one): `report.md`, `learning_curves.png/.svg`, `plan_frontier.png/.svg` (runs with a plan),
 `episodes_to_80.png/.svg`, and the tables inside report.md.
 """
 
@@ -40,7 +40,8 @@ def _save(fig, out: Path, name: str) -> list[str]:
     return files
 
 
-def plot_learning_curves(curves: list[agg.Curve], out: Path) -> list[str]:
+def plot_learning_curves(curves: list[agg.Curve], out: Path, name: str = "learning_curves",
+                         ylabel: str = "success rate (mean, 90 % CI)") -> list[str]:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -59,9 +60,9 @@ def plot_learning_curves(curves: list[agg.Curve], out: Path) -> list[str]:
         ax.set_ylim(-0.02, 1.02)
         ax.grid(alpha=0.3)
         ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.2), fontsize=7, frameon=False)
-    axes[0][0].set_ylabel("success rate (mean, 90 % CI)")
+    axes[0][0].set_ylabel(ylabel)
     fig.tight_layout()
-    files = _save(fig, out, "learning_curves")
+    files = _save(fig, out, name)
     plt.close(fig)
     return files
 
@@ -207,6 +208,17 @@ def _write(runs: list[Run], out: Path, threshold: float, paths) -> str:
         lines += ["## Learning curves", "", f"![learning curves]({files[0]})", "",
                   "Success rate of the deterministic policy from S (periodic evaluations in `metrics.csv`); "
                   "mean across seeds with a 90 % Student-t interval.", ""]
+        frontier = agg.learning_curves(train, "plan_frontier_fraction")
+        if frontier:
+            files = plot_learning_curves(frontier, out, "plan_frontier", "plan frontier / plan length (mean, 90 % CI)")
+            lines += ["## Plan-state frontier", "", f"![plan frontier]({files[0]})", "",
+                      "`plan_frontier` of `metrics.csv` as a fraction of the plan's length: the earliest plan state from "
+                      "which every later state's running training success is >= 0.5 (1 = none yet, 0 = the whole plan; "
+                      "`leaper/learning/curriculum.py`). It moves towards 0 as competence grows back along the plan.", "",
+                      "| env | method | seeds | at episodes | frontier / plan length |", "|---|---|---|---|---|"]
+            lines += [f"| {c.env} | {c.method} | {c.seeds} | {int(c.episodes[-1])} | {c.mean[-1]:.2f} |"
+                      for c in sorted(frontier, key=lambda c: (c.env, _order(c.method)))]
+            lines.append("")
         rows = agg.episodes_to_threshold(train, threshold)
         files = plot_episodes_to_threshold(rows, out, threshold)
         lines += [f"## Episodes to {threshold:.0%} success", "", f"![episodes to {threshold:.0%}]({files[0]})", "",
