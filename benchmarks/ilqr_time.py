@@ -66,7 +66,7 @@ def main() -> None:
         "coords": args.coords, "max_seconds": args.max_seconds,
         "state_dim": int(ctrl.dynamics.n), "iterations": r.iterations, "converged": r.converged, "reason": r.reason,
         "cost_initial": r.costs[0], "cost_final": r.cost, "cost_decrease": r.summary()["cost_decrease"], "seconds_total": total,
-        "seconds_per_iteration": r.seconds_per_iteration, "linearize_seconds": r.linearize_seconds,
+        "seconds_per_iteration": r.seconds_per_iteration, "linearize_seconds": r.linearize_seconds, "cpu_seconds": r.cpu_seconds,
         "seconds_per_iteration_scaled_to_50_steps": r.seconds_per_iteration * 50 / horizon,
         "per_iteration": per_iter, "gain_abs_max": float(np.abs(r.K).max()),
         "machine": {"cpus": os.cpu_count(), "python": platform.python_version(), "loadavg_1min": os.getloadavg()[0]},

@@ -9,6 +9,7 @@ max_seconds: 60.0          # wall-clock limit of the plan solve (reason time_lim
 regularization: control    # Levenberg-Marquardt mu on Q_uu (control) or on V_xx (state)
 fd_eps: 0.002              # central-difference step (m, rad, control units) of the whole 0.1 s step
 coords: pose               # pose: iLQR's state is the 4 bodies' (x, y, yaw) | full: also their rates
+fd_timestep: 0.01          # MuJoCo timestep of the derivative model (s): coarser = smoother, cheaper; the true step keeps 2 ms
 linearization: step        # step: central differences of the whole 0.1 s control | chain: mjd_transitionFD per 2 ms substep, chained
 w_hand: 0.1                # cost of 1 cm of hand error to the plan (the quasistatic plan's hand path fails in MuJoCo: only a weak guide)
 w_target: 10.0             # cost of 1 cm of target error to the plan

@@ -23,6 +23,9 @@ class ControllerConfig:
     # one-step prediction error and Jacobian spectral radius <= 2.7 on Env 1's plan (full state, 5 mm: 7.1; 1 mm: 55).
     fd_eps: float = 2e-3
     coords: str = "pose"  # pose: (x, y, yaw) of the 4 bodies (12) | full: poses and their rates (24)
+    # MuJoCo timestep of the derivative model (the true step keeps the scene's 2 ms): a smoothed model.
+    # On Env 1's plan 10 ms predicted contact steps no worse than 2 ms (median error 1.2 vs 3.6) at 1/3 the cost.
+    fd_timestep: float = 0.01
     linearization: str = "step"  # step: central differences of the 0.1 s step | chain: substep mjd_transitionFD chained
     # Receding horizon: every `replan_every` steps (0 = never: the plan solve's time-varying gains only)
     # re-solve the next `window` steps from each episode's current MuJoCo state, on the nominal model,
@@ -55,6 +58,8 @@ class ControllerConfig:
             raise ConfigError(f"controller.coords={self.coords!r}: must be pose or full")
         if self.regularization not in ("control", "state"):
             raise ConfigError(f"controller.regularization={self.regularization!r}: must be control or state")
+        if not 0 < self.fd_timestep <= 0.02:
+            raise ConfigError(f"controller.fd_timestep={self.fd_timestep}: must be in (0, 0.02] s")
         if not self.max_seconds > 0:
             raise ConfigError(f"controller.max_seconds={self.max_seconds}: must be > 0")
         if self.replan_every < 0 or self.window < 1 or self.window_iterations < 1:

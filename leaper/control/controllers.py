@@ -161,7 +161,7 @@ class ILQRController:
         self.layout = ModelLayout(model)
         substeps = int(round(scene.control_dt / scene.config.physics.timestep))
         self.dynamics = MuJoCoDynamics(model, substeps, cfg.fd_eps, method=cfg.linearization, threads=scene.config.physics.threads,
-                                       coords=cfg.coords)
+                                       coords=cfg.coords, fd_timestep=cfg.fd_timestep)
         ref_states, ref_controls = plan_reference(plan, scene.control_dt, horizon or scene.horizon)
         x_ref = np.stack([full_state(self.layout, model, s, scene.cube_size) for s in ref_states])
         self.cost = tracking_cost(self.dynamics, scene, cfg, x_ref, ref_controls)

@@ -119,13 +119,14 @@ class ILQRResult:
     iterations: int  # backward/forward passes run
     converged: bool
     reason: str  # why it stopped
-    seconds: float
+    seconds: float  # wall clock
     linearize_seconds: float  # part of `seconds` spent in dynamics.linearize
     regularization: float
     Vxx: np.ndarray | None = None  # [T+1, n, n] cost-to-go Hessians of the final trajectory's LQR problem
     u_min: np.ndarray | None = None
     u_max: np.ndarray | None = None
     diff: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = field(default=None, repr=False)
+    cpu_seconds: float = 0.0  # this process's CPU time during the solve (all threads): comparable across machine loads
 
     @property
     def seconds_per_iteration(self) -> float:
@@ -136,7 +137,7 @@ class ILQRResult:
         return {"iterations": self.iterations, "converged": self.converged, "reason": self.reason,
                 "cost_initial": self.costs[0], "cost": self.cost,
                 "cost_decrease": 1.0 - self.cost / self.costs[0] if self.costs[0] > 0 else 0.0,
-                "seconds": self.seconds, "linearize_seconds": self.linearize_seconds}
+                "seconds": self.seconds, "cpu_seconds": self.cpu_seconds, "linearize_seconds": self.linearize_seconds}
 
     def control(self, t: int, x: np.ndarray) -> np.ndarray:
         """The time-varying feedback controller u = U[t] + K[t] (x - X[t]) (clipped); t >= T holds U[-1]."""
@@ -182,6 +183,7 @@ def backward_pass(A, B, cost: QuadraticCost, dX: np.ndarray, dU: np.ndarray, mu:
     Vxx_all = np.empty((T + 1, n, n))
     Vxx_all[T] = Vxx
     dV1 = dV2 = 0.0
+    quu_scale = 0.0
     for t in range(T - 1, -1, -1):
         At, Bt = A[t], B[t]
         Qx = cost.Q[t] @ dX[t] + At.T @ Vx
@@ -196,6 +198,7 @@ def backward_pass(A, B, cost: QuadraticCost, dX: np.ndarray, dU: np.ndarray, mu:
             Quu = Quu_plain + mu * np.eye(nu)
             Qux = Qux_plain
         Quu = 0.5 * (Quu + Quu.T)
+        quu_scale += float(np.trace(Quu_plain)) / (nu * T)
         try:
             L = np.linalg.cholesky(Quu)
         except np.linalg.LinAlgError:
@@ -219,7 +222,7 @@ def backward_pass(A, B, cost: QuadraticCost, dX: np.ndarray, dU: np.ndarray, mu:
         Vxx = Qxx + Kt.T @ Quu_plain @ Kt + Kt.T @ Qux_plain + Qux_plain.T @ Kt
         Vxx = 0.5 * (Vxx + Vxx.T)
         Vxx_all[t] = Vxx
-    return BackwardPass(k, K, dV1, dV2, Vxx_all)
+    return BackwardPass(k, K, dV1, dV2, Vxx_all, quu_scale)
 
 
 @dataclass
@@ -229,6 +232,7 @@ class BackwardPass:
     dV1: float  # expected cost change, linear term (< 0 at a descent direction)
     dV2: float  # expected cost change, quadratic term
     Vxx: np.ndarray  # [T+1, n, n] Hessians of the cost-to-go (a receding horizon's terminal weight)
+    quu_scale: float  # mean diagonal of the unregularised Q_uu: the curvature mu is measured against
 
     def expected(self, alpha: float) -> float:
         """Predicted J(new) - J(old) of the step alpha*k."""
@@ -281,7 +285,7 @@ def ilqr(
     mu_init: float = 1e-6,
     mu_min: float = 1e-6,
     mu_max: float = 1e10,
-    alphas: tuple[float, ...] = tuple(10.0 ** np.linspace(0, -3, 11)),
+    alphas: tuple[float, ...] = (1.0, 0.5, 0.25, 0.1, 0.03, 0.01),
     armijo: float = 1e-4,
     grad_tol: float = 1e-7,
     max_seconds: float | None = None,
@@ -293,8 +297,9 @@ def ilqr(
     Each iteration linearises the dynamics along the current trajectory, runs a regularised
     backward pass and a backtracking line search over `alphas` (Tassa, Erez & Todorov 2012):
     - Levenberg-Marquardt mu (on Q_uu or V_xx, see `backward_pass`): raised when a Q_uu is not
-      positive definite or no step is accepted, lowered after every accepted step, with the
-      quadratic schedule of Tassa et al. (factor `delta` grows 1.6x per consecutive change);
+      positive definite (the quadratic schedule of Tassa et al.: the factor grows 1.6x per
+      consecutive change) or 10x (from 1 % of Q_uu's scale) when no step is accepted, lowered
+      after every accepted step;
     - a step alpha is accepted when its actual decrease is at least `armijo` times the decrease the
       local model expects, J_old - J_new >= -armijo * (alpha dV1 + alpha^2 dV2) > 0 (Armijo-type),
       so accepted costs decrease monotonically and a step the model mispredicts is rejected.
@@ -302,12 +307,13 @@ def ilqr(
     - "converged": an accepted full-Newton step (alpha = 1) lowered the cost by less than `tol`
       relative to it, or the model expects less than that from a full step at mu <= mu_min;
     - "stationary": the feedforward step is below `grad_tol` relative to the controls (a stationary point);
-    - "stalled_no_descent": mu passed `mu_max` without an accepted step (a rough or wrong local model);
+    - "stalled_no_descent": mu passed `mu_max` (or a million times Q_uu's scale) without an accepted
+      step (a rough or wrong local model);
     - "max_iterations" or "time_limit" (`max_seconds`): stopped before convergence.
     Control bounds are enforced by clipping in the forward pass plus a box QP in the backward pass.
     `callback(iteration, cost, mu)` is called after every iteration.
     """
-    t_start = time.perf_counter()
+    t_start, cpu_start = time.perf_counter(), time.process_time()
     u_min = None if u_min is None else np.asarray(u_min, dtype=np.float64)
     u_max = None if u_max is None else np.asarray(u_max, dtype=np.float64)
     U = _clip(np.array(u_init, dtype=np.float64), u_min, u_max)
@@ -359,9 +365,18 @@ def ilqr(
                 break
             if accepted:
                 break
-            mu, delta = _increase(mu, delta, mu_min)  # no step passed: trust the local model less
-            if mu > mu_max:
+            # No step passed: trust the local model less, from 1 % of its curvature up by 10x a round
+            # (each round costs len(alphas) rollouts; Tassa's slow ramp from mu_min took ~25 rounds).
+            mu, delta = max(10.0 * mu, 1e-2 * bp.quu_scale, mu_min), max(delta, 1.0)
+            if mu > min(mu_max, 1e6 * bp.quu_scale):
+                break  # steps a millionth of Newton's still fail: nothing left to find here
+            if max_seconds is not None and time.perf_counter() - t_start > max_seconds:
+                reason = "time_limit"
                 break
+        if reason == "time_limit":
+            if callback is not None:
+                callback(it, J, mu)
+            break
         if reason == "stationary" or (reason == "converged" and not accepted):
             if callback is not None:
                 callback(it, J, mu)
@@ -398,6 +413,7 @@ def ilqr(
         X=X, U=U, K=K, k=k, cost=J, costs=costs, iterations=it, converged=reason in ("converged", "stationary"), reason=reason,
         seconds=time.perf_counter() - t_start, linearize_seconds=lin_s, regularization=mu,
         Vxx=None if final is None else final.Vxx, u_min=u_min, u_max=u_max, diff=getattr(dynamics, "diff", None),
+        cpu_seconds=time.process_time() - cpu_start,
     )
 
 

@@ -48,7 +48,7 @@ class MuJoCoDynamics:
     """
 
     def __init__(self, model: mujoco.MjModel, substeps: int, fd_eps: float = 1e-6, method: str = "step", threads: int = 2,
-                 coords: str = "full"):
+                 coords: str = "full", fd_timestep: float | None = None):
         if coords not in ("full", "pose"):
             raise ValueError(f"coords must be 'full' or 'pose', got {coords!r}")
         if model.na:
@@ -73,7 +73,14 @@ class MuJoCoDynamics:
         self.n = len(self.planar)
         self._A = np.zeros((2 * self.nv, 2 * self.nv))
         self._B = np.zeros((2 * self.nv, self.nu))
-        self._datas = [mujoco.MjData(model) for _ in range(max(1, threads))]
+        # The "step" differences may use a coarser MuJoCo timestep than `step` itself (a smoothed,
+        # cheaper derivative model: softer contact, fewer substeps); the line search always uses `step`.
+        self.fd_model, self.fd_substeps = model, self.substeps
+        if fd_timestep is not None and fd_timestep != model.opt.timestep:
+            self.fd_model = copy.deepcopy(model)
+            self.fd_model.opt.timestep = fd_timestep
+            self.fd_substeps = max(1, int(round(self.substeps * model.opt.timestep / fd_timestep)))
+        self._datas = [mujoco.MjData(self.fd_model) for _ in range(max(1, threads))]
         self._spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
         self.u_max = model.actuator_ctrlrange[:, 1].copy()
         # Which body each tangent column moves (hand, target, cube 2, cube 3), for `engaged`.
@@ -83,13 +90,15 @@ class MuJoCoDynamics:
         self._col_body = np.tile(np.repeat(np.arange(len(bodies)), 3), len(self.planar) // 12)
         self.dense = False  # True: perturb every column (the reference `engaged` is tested against)
         # A copy whose contact pairs fire within `contact_margin`: a geometric proximity probe, never stepped.
-        # The margin covers the eps perturbation and 5 substeps of travel at the hand's top speed.
+        # The margin covers the eps perturbation and 10 ms of travel (a probe interval) at the hand's top speed.
         self.contact_margin = 2 * self.eps + 0.01
         self._probe_model = copy.deepcopy(model)
         self._probe_model.pair_margin[:] = self.contact_margin
         self._probe_model.pair_gap[:] = 0.0
         self._probe = mujoco.MjData(self._probe_model)
         self.table_geom = model.geom("table").id
+        slot = np.array([self._body_slot.get(int(b), -1) for b in model.geom_bodyid])
+        self._geom_slot = slot  # geom -> 0..3 (hand, target, cube 2, cube 3) or -1 (world)
 
     def set_state(self, x: np.ndarray) -> None:
         d = self.data
@@ -202,15 +211,16 @@ class MuJoCoDynamics:
         from mujoco import rollout
 
         init = np.stack([self._physics_state(x) for x in X])
-        ctrl = np.repeat(U[:, None, :], self.substeps, axis=1)
-        states, _ = rollout.rollout(self.model, self._datas, init, ctrl)
+        ctrl = np.repeat(U[:, None, :], self.fd_substeps, axis=1)
+        states, _ = rollout.rollout(self.fd_model, self._datas, init, ctrl)
         states = states[..., 1 : 1 + self.nq + self.nv]  # FULLPHYSICS: time, qpos, qvel, ...
         return states if all_substeps else states[:, -1]
 
-    def engaged(self, X: np.ndarray, U: np.ndarray, every: int = 5) -> np.ndarray:
+    def engaged(self, X: np.ndarray, U: np.ndarray, every: int | None = None) -> np.ndarray:
         """[T, 4] bool: does body b (hand, target, cube 2, cube 3) come within `contact_margin` of another
-        body or a wall at any `every`-th substep of the nominal step from X[t] under U[t]?"""
-        traj = self._final_states(X, U, all_substeps=True)  # [T, substeps, nq + nv]
+        body or a wall at any `every`-th substep (default: every 10 ms) of the nominal step from X[t] under U[t]?"""
+        every = every or max(1, int(round(0.01 / self.fd_model.opt.timestep)))
+        traj = self._final_states(X, U, all_substeps=True)  # [T, fd_substeps, nq + nv]
         out = np.zeros((len(X), len(self._col_body_ids)), dtype=bool)
         # A sliding cube counts as engaged too: its box-on-table friction (pyramidal cones in the box's
         # frame) is not rotation invariant, so its yaw column is measurably not the identity (1.1 seen).
@@ -222,23 +232,19 @@ class MuJoCoDynamics:
                 d.qpos[:] = q
                 mujoco.mj_kinematics(m, d)
                 mujoco.mj_collision(m, d)
-                for c in d.contact[: d.ncon]:
-                    g1, g2 = int(c.geom[0]), int(c.geom[1])
-                    if self.table_geom in (g1, g2):
-                        continue  # the table's support is shift-invariant
-                    for g in (g1, g2):
-                        b = self._body_slot.get(int(m.geom_bodyid[g]))
-                        if b is not None:
-                            out[t, b] = True
+                geoms = d.contact.geom[: d.ncon]
+                geoms = geoms[(geoms != self.table_geom).all(axis=1)]  # the table's support is shift-invariant
+                slots = self._geom_slot[geoms.ravel()]
+                out[t, slots[slots >= 0]] = True
         return out
 
     def _physics_state(self, x):
         d = self._datas[0]
-        mujoco.mj_resetData(self.model, d)
+        mujoco.mj_resetData(self.fd_model, d)
         d.qpos[:] = x[: self.nq]
         d.qvel[:] = x[self.nq :]
-        out = np.empty(mujoco.mj_stateSize(self.model, self._spec))
-        mujoco.mj_getState(self.model, d, out, self._spec)
+        out = np.empty(mujoco.mj_stateSize(self.fd_model, self._spec))
+        mujoco.mj_getState(self.fd_model, d, out, self._spec)
         return out
 
 
