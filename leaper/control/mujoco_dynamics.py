@@ -7,22 +7,20 @@ and gains use planar tangent coordinates only: `coords="pose"` (default) the (x,
 held by the table's contact; the plan (SE(2) poses) says nothing about them, and their stiff
 resting contact sits exactly on the contact boundary at a reset, where `mjd_transitionFD` gave
 entries of 1e21 (measured). Rates at the 0.1 s control boundaries are set by the hand's servo
-and the table's friction, and their columns carried the blow-up through contact: on Env 1's
-88-step plan the full 5 mm Jacobians had spectral radius up to 7.1 (1 mm: 55), the pose-only
-2 mm ones at most 2.7, with a lighter-tailed one-step prediction error (90th percentile 0.07 vs
-0.18 for 2 mm hand perturbations). Pose-only differences also skip the columns of bodies clear
-of all contact (`engaged`), which are the identity: 1.6x fewer rollouts on that plan.
+and the table's friction, and their columns carried the blow-up through contact: on the 88-step
+Env 1 plan (measured before the model fix below, on the bare `build_model`) the full 5 mm
+Jacobians had spectral radius up to 7.1 (1 mm: 55), the pose-only 2 mm ones at most 2.7.
+Pose-only differences also skip the columns of bodies clear of all contact (`engaged`), which
+are the identity (tested equal to the dense differences).
 
-Linearisation, measured on a PC-RRT-like Env 1 push (prediction of the pose change for random
-1-10 mm perturbations; /tmp scripts, summarised in the README):
-- "chain": substep Jacobians of `mujoco.mjd_transitionFD` (eps 1e-6) multiplied across the 50
-  substeps (A = A_50 ... A_1, B = sum_k A_50 ... A_{k+1} B_k), out-of-plane rows dropped per
-  substep. Exact for the local map, but the pushing contacts make that map non-smooth at the
-  micrometre scale: entries up to 7e7, median relative prediction error ~1 at 1-10 mm.
-- "step" (default): central differences of the whole 0.1 s step, eps = 1e-3 (mm scale), all
-  T x 55 perturbed rollouts batched through `mujoco.rollout` on the env's threads: a secant over
-  the scale of deviations that matter, entries <= 1e3, median error 0.43 at 1 mm, 0.88 at 1 cm.
-  Same cost order (~1.5-3.5 s per 50-step linearisation on this 2-core machine, load-dependent).
+Linearisation ("step", default): central differences of the whole 0.1 s step, all perturbed
+rollouts of a trajectory batched through `mujoco.rollout` on the env's threads, optionally on a
+coarser MuJoCo timestep (`fd_timestep`, default 10 ms: a smoothed derivative model; the true
+step keeps 2 ms). On the 61-step Env 1 plan in the env's nominal physics, random 3 mm pose and
+10 % control perturbations of contact steps were predicted with median relative error 3.6 (2 ms)
+and 1.2 (10 ms, a third of the cost): through pushing contact no secant is a good local model.
+"chain" (substep `mjd_transitionFD` Jacobians chained over the 50 substeps, out-of-plane rows
+dropped per substep) is exact for the local map but had entries up to 7e7 through contact.
 """
 
 from __future__ import annotations
@@ -280,6 +278,9 @@ def tracking_cost(dynamics: MuJoCoDynamics, scene: Scene, cfg: ControllerConfig,
     iLQR stalled 8 cm from the goal in nominal physics, with these it ends 1-2.5 cm from it. Yaw
     matters for success only through the contacts, and a full weight on the spinning plan's hand
     yaw dominated the cost. A 10x larger control cost than before keeps the gains moderate.
+    (Those measurements predate the env's nominal pair friction in iLQR's model. On the 61-step Env 1
+    plan with it, the plan solve ends with the target 6 cm from the goal from x_I and gains up to
+    324 m/s per m: they saturate the hand at any cm-scale deviation. The weights are not re-tuned.)
     """
     weights = [cfg.w_hand, cfg.w_target, cfg.w_cubes, cfg.w_cubes]
     pose = np.concatenate([[w / 0.01**2, w / 0.01**2, cfg.w_yaw * w / 0.1**2] for w in weights])
