@@ -34,9 +34,9 @@ CONTACT_LABEL = {"quasistatic": "QS", "weld": "Weld", "dynamic": "Dynamic"}
 # evaluation protocol). env.name groups runs already and the contact model is in the method's name.
 # HER runs ignore reset.* and planner.*, runs given reset.plan ignore planner.*, and a key missing
 # from a run's config (an older run) is ignored.
-# agent.update and train.device choose how the same updates are computed (tested equal), not what they are.
+# agent.update, agent.compile and train.device choose how the same updates are computed (tested equal), not what they are.
 INERT_KEYS = {"seed", "progress", "serve", "cache_dir", "env.name", "env.physics.threads", "planner.time_limit",
-              "planner.progress_period", "planner.contact", "agent.update"} | {f"train.{k}" for k in (
+              "planner.progress_period", "planner.contact", "agent.update", "agent.compile"} | {f"train.{k}" for k in (
                   "episodes", "eval_every", "eval_episodes", "eval_num_envs", "final_eval_episodes", "checkpoint_every",
                   "record_rollouts", "torch_threads", "resume", "auto_resume", "resume_from", "export_onnx", "device")}
 

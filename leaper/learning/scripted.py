@@ -2,7 +2,7 @@
 
 The hand drives straight at the target along the start-to-goal direction, pushes it until the
 target is within `stop_at` of the goal, then holds still (a plan that keeps pushing knocks the
-target past the goal, ../shared/DEPENDENCIES.md). The states are recorded from the MuJoCo env with
+target past the goal, as a calibration with a scripted push showed). The states are recorded from the MuJoCo env with
 nominal physics, so they are valid reset states. It is not the paper's planner: results that use
 it say so.
 """

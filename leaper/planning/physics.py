@@ -19,8 +19,9 @@ Contact models (`planner.contact`), the paper's Fig. 7:
 - `dynamic`: ordinary frictional dynamics inside each control step (bodies still start at rest,
   as the state has no velocities; with table friction 0.5 a cube stops within ~0.05 s anyway).
 
-Exact restore (DEPENDENCIES.md): a reused pymunk Space carries cached contacts and replays
-differently with history. So every control step that may touch a cube runs in a brand-new Space
+Exact restore: a reused pymunk Space carries cached contacts and replays differently with history
+(measured with pymunk 7.4 in multi-contact quasi-static pushing: only 22 of 45 plans replayed to
+the goal even with contacts cleared between calls; a brand-new Space per call replayed 10 of 10). So every control step that may touch a cube runs in a brand-new Space
 built from pre-computed shape parameters; a step that cannot touch any cube (the hand's swept
 bounding circle stays clear of every cube's) is computed analytically, which is also exact. Only
 cubes that the step can reach are built into the Space; the others cannot move. All of it is a

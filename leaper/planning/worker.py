@@ -47,7 +47,7 @@ def main() -> int:
         channel.close()
         sys.stderr.flush()
         # Skip interpreter teardown: nanobind would print "leaked N instances" warnings for
-        # OMPL objects (harmless, DEPENDENCIES.md) onto the user's stderr.
+        # OMPL objects (harmless: nanobind reports objects still alive at exit) onto the user's stderr.
         os._exit(code)
 
 
