@@ -402,8 +402,11 @@ def ilqr(
         A, B = linearize_all(dynamics, X, U)
         lin_s += time.perf_counter() - t0
     dX = _errors(dynamics, cost, X)
-    # Gains: the LQR gains of the final trajectory, with as little regularisation as works.
-    m, final = 0.0, None
+    # Gains: the LQR gains of the final trajectory at the solve's final mu (0 after a converged solve:
+    # the exact LQR gains). A model the line search did not trust for its own steps should not drive
+    # the feedback either: on Env 2's plan its mu = 0 gains (up to 640 m/s per m) turned open-loop's
+    # 7/16 successes into 0/16.
+    m, final = mu, None
     while final is None and m <= mu_max:
         final = backward_pass(A, B, cost, dX, U - cost.u_ref, m, U, u_min, u_max, regularization)
         m = max(10 * m, mu_min)
