@@ -194,7 +194,7 @@ def resolve_plan(cfg: "EvalCommand", scene) -> "Plan | None":
         from leaper.planning import get_plan
 
         plan = get_plan(scene, cfg.planner, cfg.plan_seed, cfg.cache_dir)
-    plan.check_env(scene.name)
+    plan.check_scene(scene, plan.meta.get("path"))
     return plan
 
 

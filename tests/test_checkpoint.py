@@ -118,7 +118,7 @@ def check_run_folder(run_dir: Path, out: str) -> None:
 
     from leaper.learning.policy import load_policy
 
-    for name in ("metrics.csv", "train.rrd", "eval.json", "checkpoints/final.pt", "policy.onnx", "plan.npz"):
+    for name in ("metrics.csv", "train.rrd", "eval.json", "checkpoints/final.pt", "policy.pt", "policy.onnx", "plan.npz", "plan_states.csv"):
         assert str(run_dir / name) in out  # it prints where everything is
     ev = json.loads((run_dir / "eval.json").read_text())
     assert {"controller", "env", "episodes", "success_rate", "ci90_low", "ci90_high"} <= ev.keys()
@@ -260,3 +260,26 @@ def test_a_frontier_curriculum_run_resumes_to_the_uninterrupted_result(tmp_path,
     assert (killed / "plan_states.csv").read_text() == (full / "plan_states.csv").read_text()
     states = read_checkpoint(full / "checkpoints" / "final.pt")["plan_states"]
     assert sum(states["started"]) == 12  # alpha 1: every training episode started from the plan
+
+
+def test_the_policy_file_evaluates_like_its_checkpoint_and_is_not_a_training_checkpoint(tmp_path, plan_file, full_dir):
+    """policy.pt: what eval needs and nothing else (the file a repository can ship)."""
+    import json
+
+    from leaper.learning.policy import load_policy
+    from leaper.learning.train import train
+
+    small, full = full_dir / "policy.pt", full_dir / "checkpoints" / "final.pt"
+    assert small.stat().st_size < full.stat().st_size / 5
+    obs, goal = np.random.default_rng(0).normal(size=(7, 16)).astype(np.float32), np.full((7, 2), 0.5, np.float32)
+    np.testing.assert_array_equal(load_policy(small).act(obs, goal), load_policy(full_dir).act(obs, goal))
+    assert load_policy(small).meta["scene_hash"] == read_checkpoint(full)["meta"]["scene_hash"]
+    run = tmp_path / "eval"
+    cmd = [sys.executable, "-m", "leaper.cli.main", "eval", "controller=policy", f"checkpoint={small}", "eval.episodes=4",
+           "eval.num_envs=4", "eval.record_episodes=0", f"hydra.run.dir={run}"]
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=240)
+    assert p.returncode == 0, p.stderr
+    assert json.loads((run / "eval.json").read_text())["episodes"] == 4
+    with pytest.raises(ArtifactError, match="is a policy file") as e:
+        train(tiny_command(tmp_path, plan_file, f"train.resume_from={small}"), tmp_path / "resumed")
+    assert "\n" not in str(e.value)

@@ -25,6 +25,7 @@ from leaper.errors import ArtifactError
 from leaper.io import atomic_path
 
 FORMAT = "leaper-ddpg-her/1"
+POLICY_FORMAT = "leaper-policy/1"  # policy.pt: actor, normalisers and meta only (learning/policy.py)
 
 
 def write_checkpoint(path: Path, state: dict[str, Any]) -> Path:
@@ -55,9 +56,9 @@ def read_checkpoint(path: Path, mmap: bool = False) -> dict[str, Any]:
         first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
         raise ArtifactError(f"corrupt or unreadable checkpoint {path}: {first[:200]}; give a checkpoint written by "
                             "`leaper train` (checkpoints/final.pt or last.pt)") from None
-    if not isinstance(ckpt, dict) or ckpt.get("format") != FORMAT:
+    if not isinstance(ckpt, dict) or ckpt.get("format") not in (FORMAT, POLICY_FORMAT):
         got = ckpt.get("format") if isinstance(ckpt, dict) else type(ckpt).__name__
-        raise ArtifactError(f"{path} is not a LeaPER training checkpoint (format {got!r}, expected {FORMAT!r})")
+        raise ArtifactError(f"{path} is not a LeaPER training checkpoint or policy file (format {got!r}, expected {FORMAT!r})")
     return ckpt
 
 

@@ -1,8 +1,10 @@
 """The trained policy as a controller: observation + desired goal -> physical action, deterministic.
 
-`load_policy(path)` accepts a run folder (it takes `checkpoints/final.pt`, else `checkpoints/last.pt`)
-or a checkpoint file, and returns a `Policy` whose normalisers are inside, so evaluation and export
-need nothing else. `export_onnx` writes the same function (normalisers, actor, action scaling) as
+`load_policy(path)` accepts a run folder (it takes `checkpoints/final.pt`, else `checkpoints/last.pt`),
+a checkpoint file or a policy file, and returns a `Policy` whose normalisers are inside, so evaluation and export
+need nothing else. `write_policy_file` keeps only what that needs (actor, normalisers, meta with the
+scene's identity; ~0.6 MB for 3 x 256 against a checkpoint's optimisers and replay buffer): the
+`policy.pt` of a train run, small enough to ship in a repository. `export_onnx` writes the same function (normalisers, actor, action scaling) as
 an ONNX graph for use outside Python training code; the graph's metadata records the scene it was
 trained on (`env`, `scene_hash`), as the checkpoint's `meta` does.
 """
@@ -70,6 +72,23 @@ def checkpoint_file(path: str | Path) -> Path:
     return path
 
 
+ACTOR_PREFIX = "actor_network_params.module."  # the actor's parameters inside the DDPG loss's state_dict
+
+
+def write_policy_file(path: str | Path, meta: dict, agent_state: dict) -> Path:
+    """policy.pt from a trainer's meta and `Agent.checkpoint_state()`; `leaper eval checkpoint=policy.pt` loads it."""
+    import torch
+
+    from leaper.learning.checkpoint import POLICY_FORMAT
+
+    agent = {"loss": {k: v for k, v in agent_state["loss"].items() if k.startswith(ACTOR_PREFIX)},
+             "o_norm": agent_state["o_norm"], "g_norm": agent_state["g_norm"]}
+    path = Path(path)
+    with atomic_path(path) as tmp:
+        torch.save({"format": POLICY_FORMAT, "meta": meta, "agent": agent}, tmp)
+    return path
+
+
 def load_policy(path: str | Path) -> Policy:
     """The deterministic policy of a checkpoint (or of a run folder's final/last checkpoint)."""
     from leaper.learning.checkpoint import read_checkpoint
@@ -84,8 +103,7 @@ def policy_from_checkpoint(ckpt: dict) -> Policy:
         obs_dim, goal_dim, action_dim = meta["dims"]
         actor = GoalActor(obs_dim, goal_dim, action_dim, meta["hidden"], meta["layers"])
         o_norm, g_norm = RunningNormaliser(obs_dim), RunningNormaliser(goal_dim)
-        prefix = "actor_network_params.module."
-        actor_sd = {k[len(prefix):]: v for k, v in ckpt["agent"]["loss"].items() if k.startswith(prefix)}
+        actor_sd = {k[len(ACTOR_PREFIX):]: v for k, v in ckpt["agent"]["loss"].items() if k.startswith(ACTOR_PREFIX)}
         actor.load_state_dict(actor_sd)
         o_norm.load_state_dict(ckpt["agent"]["o_norm"])
         g_norm.load_state_dict(ckpt["agent"]["g_norm"])

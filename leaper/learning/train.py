@@ -1,7 +1,8 @@
 """`leaper train`: LeaPER (Algorithm 1) on a rearrangement scene, with every artifact of a run folder.
 
 run folder: `metrics.csv` (one row per evaluation), `train.rrd` (learning curve, rollouts),
-`checkpoints/last.pt` (periodic, for resume) and `checkpoints/final.pt`, `eval.json` (final
+`checkpoints/last.pt` (periodic, for resume) and `checkpoints/final.pt`, `policy.pt` (the final
+policy alone: actor, normalisers, scene identity; what `leaper eval` needs), `eval.json` (final
 evaluation, >= 100 episodes from S with randomised physics, Wilson 90 % interval), `policy.onnx`
 (the policy with its normalisers), `plan.npz` (the plan whose states were used for resets),
 `plan_states.csv` (with alpha > 0: every plan state's success estimate, draw probability and
@@ -41,7 +42,7 @@ def resolve_plan(cfg, scene: Scene) -> Plan:
     """The plan of `reset.plan`, else the planner's (cached) plan for this scene, planner config and seed."""
     if cfg.reset.plan:
         plan = Plan.load(cfg.reset.plan)
-        plan.check_env(scene.name)
+        plan.check_scene(scene, cfg.reset.plan)
         return plan
     try:
         from leaper.planning import get_plan
@@ -137,13 +138,13 @@ def train(cfg, run_dir: Path) -> dict:
         # A resumed run keeps the plan it started with, even if the planner (or its cache) changed since.
         resumed_plan = run_dir / "plan.npz" if resume_path is not None and not cfg.reset.plan else None
         plan = Plan.load(resumed_plan) if resumed_plan is not None and resumed_plan.is_file() else resolve_plan(cfg, scene)
-        plan.save(run_dir)
+        plan.stamp(scene).save(run_dir)
     env_seed, eval_seed = (int(s.generate_state(1)[0]) for s in np.random.SeedSequence(cfg.seed).spawn(2))
     env = RearrangementEnv(scene, num_envs=cfg.train.num_envs, seed=env_seed)
     eval_env = RearrangementEnv(scene, num_envs=min(cfg.train.eval_num_envs, cfg.train.eval_episodes), seed=eval_seed)
     resets = ResetDistribution.from_config(cfg.reset, start=env.sample_start,
                                            plan=plan_reset_states(plan, scene) if plan is not None else None)
-    meta = {"env": scene.name, "alpha": cfg.reset.alpha, "config": asdict(cfg)}
+    meta = {"env": scene.name, "scene_hash": scene.hash, "alpha": cfg.reset.alpha, "config": asdict(cfg)}
     trainer = Trainer(env, eval_env, resets, cfg.agent, cfg.train, seed=cfg.seed, meta=meta)
     trainer.checkpoint_path = run_dir / CHECKPOINTS / "last.pt"
     if resume_path is not None:
@@ -187,6 +188,9 @@ def train(cfg, run_dir: Path) -> dict:
                "updates": trainer.counters["updates"], "wall_s": trainer.counters["wall_s"], "seed": cfg.seed,
                "alpha": cfg.reset.alpha, "plan": cfg.reset.plan, "plan_sampling": cfg.reset.plan_sampling, "checkpoint": str(final),
                "randomised_physics": env.randomise}
+    from leaper.learning.policy import write_policy_file
+
+    summary["policy"] = str(write_policy_file(run_dir / "policy.pt", trainer.meta, trainer.agent.checkpoint_state()))
     if cfg.train.export_onnx:
         summary["onnx"] = str(export_onnx(trainer.policy(), run_dir / "policy.onnx"))
     from leaper.io import write_json_atomic
@@ -200,7 +204,7 @@ def train(cfg, run_dir: Path) -> dict:
     print(f"leaper train: {scene.name} alpha={cfg.reset.alpha:g} seed={cfg.seed}: final success {result.success_rate:.2f} "
           f"(90% CI {ci}, {result.episodes} episodes) after {trainer.counters['episodes']} training episodes, "
           f"{trainer.counters['wall_s']:.0f} s")
-    for name in ("metrics.csv", "plan_states.csv", "train.rrd", "eval.json", f"{CHECKPOINTS}/final.pt", "policy.onnx", "plan.npz"):
+    for name in ("metrics.csv", "plan_states.csv", "train.rrd", "eval.json", f"{CHECKPOINTS}/final.pt", "policy.pt", "policy.onnx", "plan.npz"):
         if (run_dir / name).exists():
             print(f"  {run_dir / name}")
     return summary

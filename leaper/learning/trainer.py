@@ -31,7 +31,7 @@ from torchrl.collectors import Collector
 from leaper.envs.base import GoalEnv
 from leaper.errors import ArtifactError
 from leaper.learning.agent import Agent
-from leaper.learning.checkpoint import buffer_state, check_compatible, load_buffer_state, read_checkpoint, write_checkpoint
+from leaper.learning.checkpoint import POLICY_FORMAT, buffer_state, check_compatible, load_buffer_state, read_checkpoint, write_checkpoint
 from leaper.learning.config import AgentConfig, TrainConfig
 from leaper.learning.her import episode_boundaries, make_her_buffer
 from leaper.learning.policy import Policy, PolicyNet
@@ -205,7 +205,10 @@ class Trainer:
 
     def load(self, path: Path) -> None:
         ckpt = read_checkpoint(path)
-        check_compatible(ckpt, {k: self.meta[k] for k in ("dims", "hidden", "layers", "horizon", "env") if k in self.meta}, path)
+        if ckpt["format"] == POLICY_FORMAT:
+            raise ArtifactError(f"{path} is a policy file (actor and normalisers only), not a training checkpoint: "
+                                "continue from the run's checkpoints/last.pt or final.pt")
+        check_compatible(ckpt, {k: self.meta[k] for k in ("dims", "hidden", "layers", "horizon", "env", "scene_hash") if k in self.meta}, path)
         try:
             self.agent.load_checkpoint_state(ckpt["agent"])
             load_buffer_state(self.buffer, ckpt["buffer"])
