@@ -14,6 +14,7 @@ train:
   eval_episodes: 20        # episodes per periodic evaluation (from S, randomised physics)
   eval_num_envs: 20        # evaluation environments stepped as a batch
   final_eval_episodes: 100 # episodes of the final evaluation written to eval.json
+  final_eval_seed: 1000    # its evaluation seed: leaper eval's default, so leaper eval of the run repeats the same episodes
   checkpoint_every: 500    # write checkpoints/last.pt every this many episodes (and on Ctrl-C)
   record_rollouts: 3       # evaluation rollouts drawn top-down in train.rrd at every evaluation
   torch_threads: 2         # torch intra-op threads (2 = both cores of a CI-like machine; 1 when runs share a machine)

@@ -279,7 +279,11 @@ def test_the_policy_file_evaluates_like_its_checkpoint_and_is_not_a_training_che
            "eval.num_envs=4", "eval.record_episodes=0", f"hydra.run.dir={run}"]
     p = subprocess.run(cmd, capture_output=True, text=True, timeout=240)
     assert p.returncode == 0, p.stderr
-    assert json.loads((run / "eval.json").read_text())["episodes"] == 4
+    # one evaluator: the train run's final evaluation is leaper eval's, episode for episode
+    ours, theirs = json.loads((run / "eval.json").read_text()), json.loads((full_dir / "eval.json").read_text())
+    assert ours["episodes"] == theirs["episodes"] == 4 and ours["seed"] == theirs["seed"] == 1000
+    assert [e["final_distance"] for e in ours["per_episode"]] == [e["final_distance"] for e in theirs["per_episode"]]
+    assert set(ours) - {"by_start_index"} <= set(theirs) and theirs["train_episodes"] == 12
     with pytest.raises(ArtifactError, match="is a policy file") as e:
         train(tiny_command(tmp_path, plan_file, f"train.resume_from={small}"), tmp_path / "resumed")
     assert "\n" not in str(e.value)

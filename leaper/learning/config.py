@@ -95,6 +95,7 @@ class TrainConfig:
     eval_episodes: int = 20
     eval_num_envs: int = 20
     final_eval_episodes: int = 100
+    final_eval_seed: int = 1000  # leaper eval's default seed: the final eval.json is what `leaper eval` of the run gives
     checkpoint_every: int = 500
     record_rollouts: int = 3
     torch_threads: int = 2

@@ -2,8 +2,9 @@
 
 run folder: `metrics.csv` (one row per evaluation), `train.rrd` (learning curve, rollouts),
 `checkpoints/last.pt` (periodic, for resume) and `checkpoints/final.pt`, `policy.pt` (the final
-policy alone: actor, normalisers, scene identity; what `leaper eval` needs), `eval.json` (final
-evaluation, >= 100 episodes from S with randomised physics, Wilson 90 % interval), `policy.onnx`
+policy alone: actor, normalisers, scene identity; what `leaper eval` needs), `eval.json` (the final
+evaluation by `leaper.evaluation.evaluate`, in `leaper eval`'s schema, plus the training's counters
+and settings: train_episodes, env_steps, updates, train_wall_s, train_seed, alpha, plan), `policy.onnx`
 (the policy with its normalisers), `plan.npz` (the plan whose states were used for resets),
 `plan_states.csv` (with alpha > 0: every plan state's success estimate, draw probability and
 episodes started there, at every evaluation; the frontier curriculum's view of the plan).
@@ -24,7 +25,6 @@ from leaper.errors import ArtifactError, LeaperError
 from leaper.io import atomic_path
 from leaper.planning.plan import Plan
 from leaper.scene import Scene
-from leaper.stats import wilson_interval
 
 CHECKPOINTS = "checkpoints"
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
@@ -179,16 +179,18 @@ def train(cfg, run_dir: Path) -> dict:
     # Checkpoints before the final evaluation, whose draws would otherwise shift a resumed run's RNG.
     final = trainer.save(run_dir / CHECKPOINTS / "final.pt")
     trainer.save(trainer.checkpoint_path)
-    result = trainer.evaluate(cfg.train.final_eval_episodes)
-    low, high = wilson_interval(result.successes, result.episodes, 0.90)
-    summary = {"controller": "policy", "env": scene.name, "episodes": result.episodes, "success_rate": result.success_rate,
-               "ci90_low": low, "ci90_high": high, "faults": result.faults,
-               "final_goal_distance_m_mean": float(np.mean(result.final_goal_distance)),
-               "train_episodes": trainer.counters["episodes"], "env_steps": trainer.counters["env_steps"],
-               "updates": trainer.counters["updates"], "wall_s": trainer.counters["wall_s"], "seed": cfg.seed,
-               "alpha": cfg.reset.alpha, "plan": cfg.reset.plan, "plan_sampling": cfg.reset.plan_sampling, "checkpoint": str(final),
-               "randomised_physics": env.randomise}
+    # The final evaluation is `leaper eval`'s: one evaluator, one eval.json schema. With the same seed
+    # and episodes, `leaper eval controller=policy checkpoint=<this run>` gives the same episodes.
+    from leaper.control.controllers import PolicyController
+    from leaper.evaluation import evaluate as evaluate_controller
     from leaper.learning.policy import write_policy_file
+
+    result = evaluate_controller(eval_env, PolicyController(final), cfg.train.final_eval_episodes, cfg.train.final_eval_seed)
+    low, high = result.ci90_low, result.ci90_high
+    summary = {**result.to_json(), "checkpoint": str(final),
+               "train_episodes": trainer.counters["episodes"], "env_steps": trainer.counters["env_steps"],
+               "updates": trainer.counters["updates"], "train_wall_s": trainer.counters["wall_s"], "train_seed": cfg.seed,
+               "alpha": cfg.reset.alpha, "plan": cfg.reset.plan, "plan_sampling": cfg.reset.plan_sampling}
 
     summary["policy"] = str(write_policy_file(run_dir / "policy.pt", trainer.meta, trainer.agent.checkpoint_state()))
     if cfg.train.export_onnx:
