@@ -92,21 +92,12 @@ def report_changes(run: Path, config: Path, argv: list[str]) -> None:
     from omegaconf import OmegaConf
 
     from leaper.cli.common import typed_jobs
-    from leaper.config import TrainCommand, to_typed
+    from leaper.config import TrainCommand, flatten, to_typed
 
-    before = _flat(asdict(to_typed(OmegaConf.load(config), TrainCommand)))
-    after = _flat(asdict(typed_jobs("train", TrainCommand, argv)[0]))
+    before = flatten(asdict(to_typed(OmegaConf.load(config), TrainCommand)))
+    after = flatten(asdict(typed_jobs("train", TrainCommand, argv)[0]))
     changed = [f"{k} {before.get(k)!r} -> {after.get(k)!r}" for k in sorted(before.keys() | after.keys())
                if before.get(k) != after.get(k) and k != "train.resume"]
     print(f"leaper train: resuming {run} with its saved config ({config.relative_to(run)}, kept as it is); "
           + (f"changed: {', '.join(changed)}" if changed else "no setting changed"), file=sys.stderr)
 
-
-def _flat(d: dict, prefix: str = "") -> dict:
-    out = {}
-    for k, v in d.items():
-        if isinstance(v, dict):
-            out.update(_flat(v, f"{prefix}{k}."))
-        else:
-            out[f"{prefix}{k}"] = v
-    return out

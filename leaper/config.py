@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field, fields, is_dataclass
 from pathlib import Path
-from typing import Sequence, TypeVar
+from typing import Any, Sequence, TypeVar
 
 from omegaconf import DictConfig, OmegaConf
 from omegaconf.errors import OmegaConfBaseException
@@ -200,3 +200,14 @@ def scene_config(scene: str | Path = "env1", overrides: Sequence[str] = ()) -> E
         (Path(tmp) / "env").mkdir()
         shutil.copyfile(path, Path(tmp) / "env" / f"{path.stem}.yaml")
         return compose_typed("plan", PlanCommand, ["--config-dir", tmp, f"env={path.stem}", *overrides]).env
+
+
+def flatten(d: dict, prefix: str = "") -> dict[str, Any]:
+    """A nested config dict as flat `a.b.c: value` pairs (for comparing configs key by key)."""
+    out: dict[str, Any] = {}
+    for k, v in d.items():
+        if isinstance(v, dict):
+            out.update(flatten(v, f"{prefix}{k}."))
+        else:
+            out[f"{prefix}{k}"] = v
+    return out

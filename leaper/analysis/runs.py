@@ -22,6 +22,8 @@ from typing import Any
 
 import yaml
 
+from leaper.config import flatten
+
 # Artifacts each command always writes when it completes.
 REQUIRED = {
     "plan": ("plan.json", "plan.npz"),
@@ -118,7 +120,7 @@ class Run:
 
     def settings(self) -> dict[str, str]:
         """The train run's config as flat `key: value` strings, less what cannot make it a different method."""
-        flat = _flatten(self.config)
+        flat = flatten(self.config)
         given_plan = flat.get("reset.plan")
         out = {}
         for key, value in flat.items():
@@ -198,16 +200,6 @@ def find_runs(paths: list[str | Path]) -> list[Run]:
     runs = sorted(found.values(), key=lambda r: natural_key(str(r.path)))
     label_variants(runs)
     return runs
-
-
-def _flatten(d: dict, prefix: str = "") -> dict[str, Any]:
-    out: dict[str, Any] = {}
-    for k, v in d.items():
-        if isinstance(v, dict):
-            out.update(_flatten(v, f"{prefix}{k}."))
-        else:
-            out[f"{prefix}{k}"] = v
-    return out
 
 
 def label_variants(runs: list[Run]) -> None:
