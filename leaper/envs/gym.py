@@ -54,7 +54,7 @@ class LeaperGoalEnv(gymnasium.Env):
         high = scene.action_limits.astype(np.float32)
         self.action_space = spaces.Box(-high, high, dtype=np.float32)
 
-        def vector(n: int) -> spaces.Box:  # bodies can leave the table, so no finite bounds
+        def vector(n: int) -> spaces.Box:  # poses (m) and sin/cos of yaw: left unbounded, so no library clips them
             return spaces.Box(-np.inf, np.inf, shape=(n,), dtype=np.float32)
 
         self.observation_space = spaces.Dict({"observation": vector(self.sim.obs_dim), "achieved_goal": vector(self.sim.goal_dim),
