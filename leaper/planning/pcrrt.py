@@ -199,12 +199,19 @@ def _search_in_child(scene: Scene, cfg: PlannerConfig, seed: int, progress: Prog
         proc.stdout.close()
 
 
+# Env settings the planner never reads: MuJoCo's model settings, its randomisation and observation
+# noise, the test-time start noise and the episode length. Changing them must not replan.
+SIMULATOR_KEYS = ("physics", "randomisation", "obs_noise", "start_noise", "horizon")
+
+
 def config_digest(scene: Scene, cfg: PlannerConfig, seed: int, code_version: str) -> str:
-    """Content hash of what determines a plan: scene, planner settings, seed, planner code.
+    """Content hash of what determines a plan: the scene as the planner sees it, planner settings,
+    seed, planner code.
 
     The time limit and the progress period are left out: a search stops at its first solution,
-    so they decide only whether one is found, not which.
+    so they decide only whether one is found, not which. So are the env's simulator settings.
     """
     planner = {k: v for k, v in asdict(cfg).items() if k not in ("time_limit", "progress_period")}
-    blob = json.dumps({"scene": asdict(scene.config), "planner": planner, "seed": int(seed), "code": code_version}, sort_keys=True)
+    seen = {k: v for k, v in asdict(scene.config).items() if k not in SIMULATOR_KEYS}
+    blob = json.dumps({"scene": seen, "planner": planner, "seed": int(seed), "code": code_version}, sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
