@@ -151,3 +151,18 @@ def test_the_plan_frontier_is_reported_for_runs_that_record_it(tmp_path):
     text = build_report([tmp_path], tmp_path / "report").read_text()
     assert "## Plan-state frontier" in text and (tmp_path / "report" / "plan_frontier.png").is_file()
     assert "| env3 | QS LeaPER [reset.plan_sampling=frontier] | 2 | 200 | 0.35 |" in text
+
+
+def test_a_resumed_run_is_reported_with_the_episodes_and_training_time_it_really_had(tmp_path):
+    """train.resume=true train.episodes=N keeps the original .hydra/config.yaml (5000 episodes), and its
+    run.json times only the last attempt: the settings table reads metrics.csv instead."""
+    from leaper.analysis.report import build_report
+
+    cfg = {"env": {"name": "env1"}, "reset": {"alpha": 0.5, "plan": None}, "seed": 0,
+           "train": {"episodes": 5000, "num_envs": 2, "updates_per_cycle": 40, "eval_every": 100, "eval_episodes": 20,
+                     "final_eval_episodes": 100}}
+    rows = "episodes,env_steps,updates,wall_s,success_rate\n0,0,0,0.0,0.0\n100,5000,2000,600.0,0.1\n200,10000,4000,1200.0,0.2\n"
+    make_run(tmp_path / "run", "train", cfg, {"metrics.csv": rows, "eval.json": eval_json("env1", "policy", 0.2)}, wall_s=30.0)
+    (tmp_path / "run" / ".hydra" / "resume-1").mkdir()
+    text = build_report([tmp_path], tmp_path / "report").read_text()
+    assert "| env1 | QS LeaPER | 0 | 200 | 2 x 40 | 100 / 20 | 100 | 20.0 (20.0-20.0) |" in text

@@ -114,8 +114,22 @@ def _distinct(values) -> str:
 
 
 def _minutes(runs: list[Run]) -> str:
-    walls = [r.wall_s for r in runs if r.wall_s is not None]
+    walls = [w for r in runs if (w := _wall(r)) is not None]
     return f"{np.median(walls) / 60:.1f} ({min(walls) / 60:.1f}-{max(walls) / 60:.1f})" if walls else "—"
+
+
+def _wall(run: Run) -> float | None:
+    """run.json's wall time; for a resumed train run (`.hydra/resume-<k>/`), whose run.json covers only
+    the last attempt, the training's own clock of metrics.csv, which a checkpoint carries across resumes."""
+    resumed = run.command == "train" and any((run.path / ".hydra").glob("resume-*"))
+    rows = run.metrics() if resumed else []
+    return float(rows[-1]["wall_s"]) if rows and "wall_s" in rows[-1] else run.wall_s
+
+
+def _trained(run: Run):
+    """Episodes a train run trained: its last evaluation row (a resume may have changed train.episodes)."""
+    rows = run.metrics()
+    return int(rows[-1]["episodes"]) if rows else run.config.get("train", {}).get("episodes")
 
 
 def _machines(runs: list[Run]) -> str:
@@ -145,7 +159,7 @@ def settings_lines(train: list[Run], evals: list[Run]) -> list[str]:
             t = [r.config.get("train", {}) for r in rs]
             schedule = _distinct(f"{c.get('num_envs')} x {c.get('updates_per_cycle')}" for c in t)
             evaluation = _distinct(f"{c.get('eval_every')} / {c.get('eval_episodes')}" for c in t)
-            lines.append(f"| {env} | {method} | {_distinct(r.seed for r in rs)} | {_distinct(c.get('episodes') for c in t)} | "
+            lines.append(f"| {env} | {method} | {_distinct(r.seed for r in rs)} | {_distinct(_trained(r) for r in rs)} | "
                          f"{schedule} | {evaluation} | {_distinct(c.get('final_eval_episodes') for c in t)} | {_minutes(rs)} |")
         lines.append("")
     if evals:
