@@ -64,15 +64,17 @@ def test_tiny_sweep_and_report(tmp_path, weld_plan, launcher):
 @pytest.mark.slow
 def test_failed_job_does_not_lose_the_others(tmp_path, weld_plan):
     sweep = tmp_path / "sweep"
-    # reset.plan of another env makes the env3 job fail at start; the env1 job must still finish.
-    r = subprocess.run(LEAPER + ["train", "-m", "env=env1,env3", "reset.alpha=0.5", f"reset.plan={weld_plan}", *TINY,
-                                 f"hydra.sweep.dir={sweep}"], cwd=tmp_path, capture_output=True, text=True, timeout=600)
+    # Bad input (a plan of another env, say) is refused before any job starts; what fails inside a job is
+    # what only running it can tell: here the LeaPER job's planner finds no plan in 1 ms (an empty plan
+    # cache), while the HER job needs no plan and must still finish.
+    r = subprocess.run(LEAPER + ["train", "-m", "reset.alpha=0,0.5", "planner.time_limit=0.001", f"cache_dir={tmp_path / 'cache'}",
+                                 *TINY, f"hydra.sweep.dir={sweep}"], cwd=tmp_path, capture_output=True, text=True, timeout=600)
     assert r.returncode != 0
     status = {j.name: json.loads((j / "run.json").read_text()) for j in job_folders(sweep)}
-    ok = [s for name, s in status.items() if "env1" in name]
-    bad = [s for name, s in status.items() if "env3" in name]
+    ok = [s for name, s in status.items() if "reset.alpha=0," in name]
+    bad = [s for name, s in status.items() if "reset.alpha=0.5," in name]
     assert ok[0]["status"] == "completed" and bad[0]["status"] == "failed"
-    assert "env1" in bad[0]["error"]
+    assert "no plan for env1" in bad[0]["error"]
 
 
 @pytest.mark.slow
