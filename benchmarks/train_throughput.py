@@ -45,15 +45,16 @@ import torch
 RESULTS = Path(__file__).parent / "results"
 
 
-def matmul_gflops(seconds: float = 2.0) -> float:
-    a, b = torch.randn(1024, 1024), torch.randn(1024, 1024)
-    for _ in range(3):
+def matmul_gflops(seconds: float = 2.0, size: int = 1024, dtype=torch.float32, warmup: int = 3) -> float:
+    """GFLOP/s of a square size x size matmul in `dtype` (1024: the machine's GEMM peak)."""
+    a, b = torch.randn(size, size, dtype=dtype), torch.randn(size, size, dtype=dtype)
+    for _ in range(warmup):
         a @ b
     n, t0 = 0, time.perf_counter()
     while time.perf_counter() - t0 < seconds:
         a @ b
         n += 1
-    return 2 * 1024**3 * n / (time.perf_counter() - t0) / 1e9
+    return 2 * size**3 * n / (time.perf_counter() - t0) / 1e9
 
 
 def plain_update_fn(batch: int = 256, bf16: bool = False, device: str = "cpu"):
@@ -237,14 +238,7 @@ def update_rates(budget_s: float, device: str = "cpu", n: int = 40, min_rounds: 
 
 def matmul_256_gflops(dtype=torch.float32, seconds: float = 1.0) -> float:
     """The update's own GEMM shape (256 x 256 x 256): the ceiling that per-op overhead keeps it from."""
-    a, b = torch.randn(256, 256, dtype=dtype), torch.randn(256, 256, dtype=dtype)
-    for _ in range(10):
-        a @ b
-    n, t0 = 0, time.perf_counter()
-    while time.perf_counter() - t0 < seconds:
-        a @ b
-        n += 1
-    return 2 * 256**3 * n / (time.perf_counter() - t0) / 1e9
+    return matmul_gflops(seconds, size=256, dtype=dtype, warmup=10)
 
 
 def machine() -> dict:
