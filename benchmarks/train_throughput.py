@@ -33,6 +33,7 @@ from __future__ import annotations
 import argparse
 import copy
 import json
+import logging
 import os
 import platform
 import statistics
@@ -41,6 +42,9 @@ import warnings
 from pathlib import Path
 
 import torch
+import torchrl  # noqa: F401  (imported first: it sets up its logger, which the next line quiets)
+
+logging.getLogger("torchrl").setLevel(logging.WARNING)  # its INFO lines would go to stdout before the JSON
 
 RESULTS = Path(__file__).parent / "results"
 
