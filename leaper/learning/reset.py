@@ -121,7 +121,10 @@ class ResetDistribution:
 
     def source(self, name: str):
         """The source object of `name` (a sampler, or an indexed source), None if absent."""
-        return self._indexed[self.names.index(name)] or self._samplers[self.names.index(name)] if name in self.names else None
+        if name not in self.names:
+            return None
+        k = self.names.index(name)
+        return self._indexed[k] if self._indexed[k] is not None else self._samplers[k]
 
     def record(self, labels: np.ndarray, indices: np.ndarray, successes: np.ndarray) -> None:
         """Tell the indexed sources how the episodes they started ended (the frontier curriculum learns from it)."""

@@ -22,6 +22,7 @@ import numpy as np
 
 from leaper.planning.geometry import relative, wrap
 from leaper.planning.physics import PushingModel
+from leaper.planning.rollout import rollout
 from leaper.scene import Scene
 
 _SAME = 1e-9  # metres / radians: a body that moved less than this did not move
@@ -44,18 +45,6 @@ def _direct(a: np.ndarray, b: np.ndarray, limits: np.ndarray, dt: float) -> tupl
     return k, delta / (k * dt)
 
 
-def _replay(model: PushingModel, start: np.ndarray, controls: np.ndarray, dt: float) -> np.ndarray | None:
-    """`start` and the states after each control, or None if one of them is invalid."""
-    s = [float(v) for v in start]
-    out = [start]
-    for u in controls:
-        s, valid = model.step(s, float(u[0]), float(u[1]), float(u[2]), dt)
-        if not valid:
-            return None
-        out.append(np.asarray(s))
-    return np.asarray(out)
-
-
 def shortcut(model: PushingModel, scene: Scene, states: np.ndarray, controls: np.ndarray, goal_radius: float) -> tuple[np.ndarray, np.ndarray]:
     """Shortcut the transit spans of a plan: flat states [T+1, 12] and one control per step [T, 3].
 
@@ -64,10 +53,6 @@ def shortcut(model: PushingModel, scene: Scene, states: np.ndarray, controls: np
     """
     dt, limits = scene.control_dt, np.asarray(scene.action_limits, dtype=np.float64)
     weld = model.contact == "weld"
-    goal = np.asarray(scene.goal)
-
-    def good(new_states):
-        return new_states is not None and float(np.linalg.norm(new_states[-1][3:5] - goal)) <= goal_radius
 
     a = 0
     while a < len(controls):
@@ -84,8 +69,8 @@ def shortcut(model: PushingModel, scene: Scene, states: np.ndarray, controls: np
             if k >= end - a:
                 continue
             new_controls = np.concatenate([np.repeat(u[None], k, axis=0), controls[end:]])
-            tail = _replay(model, states[a], new_controls, dt)
-            if good(tail):
+            tail, invalid = rollout(model, states[a], new_controls, np.ones(len(new_controls), dtype=int), dt)
+            if not invalid and float(scene.goal_distance(tail[-1].reshape(4, 3))) <= goal_radius:
                 states = np.concatenate([states[:a], tail])
                 controls = np.concatenate([controls[:a], new_controls])
                 step = k
