@@ -1,6 +1,6 @@
 """Episodes to 80 % evaluation success: LeaPER (alpha 0.5) vs vanilla HER (alpha 0), several seeds.
 
-Each run trains with the shipped config (`conf/train.yaml` defaults, Env 1 unless --env) and stops
+Each run trains with the shipped config (`leaper train`'s defaults, Env 1 unless --env) and stops
 at the first evaluation (20 episodes from S, randomised physics, every 100 episodes) at or above
 --threshold, or at --max-episodes. Runs go to a small process pool (one torch thread and one
 MuJoCo thread each), results are written after every run to benchmarks/results/ as JSON.
@@ -40,7 +40,7 @@ def one_run(env: str, alpha: float, seed: int, max_episodes: int, threshold: flo
     from leaper.config import TrainCommand
     from leaper.envs.rearrangement import RearrangementEnv
     from leaper.learning.reset import ResetDistribution
-    from leaper.learning.train import plan_reset_states, resolve_plan
+    from leaper.cli.train_job import plan_reset_states, resolve_plan
     from leaper.learning.trainer import Trainer
     from leaper.scene import Scene
 

@@ -325,7 +325,7 @@ def main(argv=None) -> None:
     result["targets"] = {"leaper_vs_torchrl_eager_min": 2.0, "leaper_vs_plain_eager_min": 1.5}
     if not args.quick:
         result["matmul_gflops"] = matmul_gflops()
-        result["training"] = real_training(args.episodes, args.threads)  # the shipped defaults (conf/train.yaml)
+        result["training"] = real_training(args.episodes, args.threads)  # the shipped defaults (TrainCommand's defaults)
         result["training_torchrl_update"] = real_training(args.episodes, args.threads, ("agent.update=torchrl",))
         result["schedules"] = {}
         for sched in args.schedules:  # side by side in this process, so their ratio is not the machine's noise

@@ -92,6 +92,8 @@ def compose_jobs(command: str, argv: list[str], schema: type | None = None) -> l
         batches = BasicSweeper.split_arguments(task, None)
         return [hydra.config_loader.load_sweep_config(master, list(job)) for batch in batches for job in batch]
     except (HydraException, OmegaConfBaseException, ValueError) as exc:
+        if "is not a subclass of" in str(exc) and ("CartPoleConfig" in str(exc)):  # the env group holds both kinds
+            raise ConfigError(_env_kind_message(command, overrides)) from None
         raise ConfigError(_hydra_message(exc, schema)) from None
     finally:
         GlobalHydra.instance().clear()
@@ -118,21 +120,46 @@ def compose_typed(config_name: str, schema: type, overrides: list[str]):
     return typed_jobs(config_name, schema, list(overrides))[0]
 
 
+def _env_kind_message(command: str, overrides: list[str]) -> str:
+    """conf/env holds rearrangement scenes and CartPole, whose schemas differ; each command takes only its kind."""
+    choice = next((o.split("=", 1)[1] for o in overrides if o.split("=", 1)[0] in ("env", "+env")), None)
+    if command == "ablate":
+        return f"env={choice}: leaper ablate runs the CartPole study only; use env=cartpole (the default)"
+    return f"env={choice}: CartPole is the `leaper ablate` study's env; this command needs a scene (env=env1|env2|env3 or your own)"
+
+
 def _hydra_message(exc: Exception, schema: type | None = None) -> str:
     """Hydra's multi-line composition errors, folded into one line that still names the fix."""
     import re
 
     text = " ".join(ln.strip() for ln in str(exc).splitlines() if ln.strip())
+    merging = re.match(r"Error merging override (\S+)", text)
+    if merging and exc.__cause__ is not None:  # a value the schema's type refuses: say why, as the schema does
+        cause = getattr(exc.__cause__, "msg", None) or str(exc.__cause__)
+        return f"{merging.group(1)}: {_first_line(cause)}"
+    composing = re.match(r"In '([^']+)': (\w+) raised while composing config: (.*?) full_key: (\S+)", text)
+    if composing:  # a YAML file's key or value that its schema refuses
+        where, kind, message, key = composing.groups()
+        if kind == "ConfigKeyError":
+            hint = _closest_key(key, schema) if schema is not None else None
+            return f"{key} (in {where}.yaml): unknown key" + (f"; did you mean {hint}?" if hint else "")
+        return f"{key} (in {where}.yaml): {_first_line(message)}"
     missing = re.search(r"Could not find '([\w/]+)/([^']+)'", text)
     if missing and getattr(exc, "options", None):
         group, choice = missing.groups()
-        return f"{group}={choice}: unknown option; available: {', '.join(exc.options)}"
+        options = [o for o in exc.options if not o.startswith("base_")]  # the typed schemas are bases, not choices
+        return f"{group}={choice}: unknown option; available: {', '.join(options)}"
     unknown = re.search(r"Could not override '([^']+)'", text)
     if unknown:
         key = unknown.group(1)
         hint = _closest_key(key, schema) if schema is not None else None
         return f"{key}: unknown key" + (f"; did you mean {hint}?" if hint else "; see `--cfg job` for the keys")
     return text.replace("Available options in", "; available in")
+
+
+def _first_line(message: str) -> str:
+    line = message.strip().splitlines()[0].strip()
+    return line + (" (write a float such as 0.0, not 0)" if "incompatible with type hint 'float'" in line else "")
 
 
 def _closest_key(key: str, schema: type) -> str | None:

@@ -16,7 +16,7 @@ def check(cfg: EvalCommand) -> None:
     """Input errors of one job, raised before Hydra makes a run folder (not in EvalCommand.validate:
     composing the bare config, which names no checkpoint, must work)."""
     from leaper.cli.inputs import check_checkpoint, check_plan
-    from leaper.evaluation import check_inputs
+    from leaper.cli.eval_job import check_inputs
 
     check_inputs(cfg)
     if cfg.controller.name == "policy":
@@ -26,7 +26,7 @@ def check(cfg: EvalCommand) -> None:
 
 
 def knob_notes(cfg: EvalCommand) -> list[str]:
-    """eval.randomise / eval.obs_noise follow env.randomisation.enabled / env.obs_noise.enabled (conf/eval.yaml);
+    """eval.randomise / eval.obs_noise follow env.randomisation.enabled / env.obs_noise.enabled (EvalConfig's defaults);
     one set to differ wins for this evaluation, and that is said rather than silently applied."""
     pairs = (("eval.randomise", cfg.eval.randomise, "env.randomisation.enabled", cfg.env.randomisation.enabled),
              ("eval.obs_noise", cfg.eval.obs_noise, "env.obs_noise.enabled", cfg.env.obs_noise.enabled))
@@ -35,7 +35,7 @@ def knob_notes(cfg: EvalCommand) -> list[str]:
 
 
 def work(cfg: EvalCommand, run_dir):
-    from leaper.evaluation import run_eval
+    from leaper.cli.eval_job import run_eval
 
     for note in knob_notes(cfg):
         print(f"leaper eval: {note}", file=sys.stderr)

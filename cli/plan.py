@@ -7,8 +7,7 @@
 
 from leaper.cli.common import hydra_command
 from leaper.config import PlanCommand
-from leaper.planning import run_plan
-from leaper.planning.run import print_progress
+from leaper.cli.plan_job import print_progress, run_plan
 from leaper.scene import Scene
 
 

@@ -27,7 +27,7 @@ def check(cfg: TrainCommand) -> None:
 
 
 def work(cfg: TrainCommand, run_dir):
-    from leaper.learning.train import train
+    from leaper.cli.train_job import train
 
     return train(cfg, run_dir)
 

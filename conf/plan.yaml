@@ -1,13 +1,14 @@
 # leaper plan: PC-RRT from the scene's x_I to its goal region. Writes plan.npz, plan.json, plan.rrd, plan.mcap.
+# Every key's default and comment: leaper/config.py and leaper/*/config.py (`--cfg job` prints them all).
 defaults:
+  - plan_schema           # the typed schema (leaper/config.py): every key, its type and default
+  - common/hydra          # run and sweep folders shared by every command (conf/common/hydra.yaml)
   - env: env1              # scene: env1 | env2 | env3
   - planner: pcrrt         # planner settings (planner.contact=quasistatic|weld|dynamic)
   - _self_
-seed: 0                    # OMPL's RNG seed: the same seed in a fresh process gives the same plan
-progress: true             # print elapsed time, tree size and best goal distance while planning
-cache_dir: outputs/plan_cache  # plans cached by a hash of scene + planner config + seed
-rerun_tree_max: 20000      # at most this many search-tree edges are drawn in plan.rrd
 hydra:
+  job:
+    name: plan
   help:
     header: |-
       leaper plan: PC-RRT: OMPL kinodynamic planning through a 2-D pymunk physics model (quasistatic or weld contact).
@@ -21,14 +22,3 @@ hydra:
 
       Run folder: hydra.run.dir=<dir>; sweeps: -m with hydra/launcher=joblib|submitit_local|slurm|ray.
       Powered by Hydra (https://hydra.cc). Use --hydra-help to view Hydra specific help.
-  run:
-    dir: outputs/plan/${now:%Y-%m-%d}/${now:%H-%M-%S}   # the run folder; choose it with hydra.run.dir=<dir>
-  sweep:
-    dir: outputs/multirun/plan/${now:%Y-%m-%d}/${now:%H-%M-%S}   # one folder per sweep
-    subdir: ${hydra.job.num}_${hydra.job.override_dirname}   # one folder per job, named by its overrides
-  job:
-    name: plan              # job name in Hydra's logs
-    chdir: false           # stay in the launch folder; artifacts go to the run folder explicitly
-    config:
-      override_dirname:
-        exclude_keys: [reset.plan, checkpoint, plan, hydra.run.dir, hydra.sweep.dir, cache_dir]

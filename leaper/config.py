@@ -1,8 +1,13 @@
-"""Top-level typed configs of the commands, and the one conversion from Hydra's DictConfig.
+"""Top-level typed configs of the commands, their registration with Hydra, and the one conversion from a DictConfig.
 
-Library code receives these dataclasses, never a DictConfig. `to_typed` merges the composed
-config into the schema (types checked, unknown keys refused) and runs each part's `validate()`,
-turning every problem into a one-line `ConfigError` that names the key.
+Every default lives in one place: the dataclasses (these and `leaper/*/config.py`). They are
+registered in Hydra's ConfigStore (`register_schemas`): each command's primary config
+(`conf/<command>.yaml`) starts its defaults list with `<command>_schema`, and each config group's
+YAML with its group's `base_*` schema, so Hydra checks types and unknown keys while composing and a
+YAML file holds only what its option changes. `to_typed` then converts the composed config to the
+dataclasses and runs each part's `validate()` (ranges, cross-field checks), turning every problem
+into a one-line `ConfigError` that names the key. Library code receives these dataclasses, never a
+DictConfig.
 """
 
 from __future__ import annotations
@@ -12,7 +17,7 @@ from pathlib import Path
 from typing import Any, Sequence, TypeVar
 
 from omegaconf import DictConfig, OmegaConf
-from omegaconf.errors import OmegaConfBaseException
+from omegaconf.errors import MissingMandatoryValue, OmegaConfBaseException
 
 from leaper.ablation.config import AblationConfig
 from leaper.control.config import ControllerConfig, EvalConfig
@@ -27,9 +32,9 @@ from leaper.planning.config import PlannerConfig
 class PlanCommand:
     env: EnvConfig = field(default_factory=EnvConfig)
     planner: PlannerConfig = field(default_factory=PlannerConfig)
-    seed: int = 0
+    seed: int = 0  # OMPL's RNG seed: the same seed in a fresh process gives the same plan
     progress: bool = True  # show elapsed time, tree size and best goal distance while planning
-    cache_dir: str = "outputs/plan_cache"  # where plans are cached by content hash
+    cache_dir: str = "outputs/plan_cache"  # plans cached by a hash of the scene (as the planner sees it), planner config and seed
     rerun_tree_max: int = 20000  # at most this many search-tree edges go into plan.rrd
 
     def validate(self) -> "PlanCommand":
@@ -46,10 +51,10 @@ class TrainCommand:
     reset: ResetConfig = field(default_factory=ResetConfig)
     agent: AgentConfig = field(default_factory=AgentConfig)
     train: TrainConfig = field(default_factory=TrainConfig)
-    seed: int = 0
-    cache_dir: str = "outputs/plan_cache"
+    seed: int = 0  # seeds torch, numpy, the envs and the planner
+    cache_dir: str = "outputs/plan_cache"  # plan cache (shared with leaper plan)
     serve: bool = False  # serve train.rrd live (gRPC) so a Rerun viewer can attach while training
-    progress: bool = True
+    progress: bool = True  # progress bar with episodes, success rate and steps/s
 
     def validate(self) -> "TrainCommand":
         check_seed("seed", self.seed)
@@ -69,10 +74,10 @@ class EvalCommand:
     planner: PlannerConfig = field(default_factory=PlannerConfig)
     controller: ControllerConfig = field(default_factory=ControllerConfig)
     eval: EvalConfig = field(default_factory=EvalConfig)
-    checkpoint: str | None = None
-    plan: str | None = None
-    seed: int = 1000
-    cache_dir: str = "outputs/plan_cache"
+    checkpoint: str | None = None  # controller=policy: a run folder of leaper train, a checkpoint file or a policy.pt
+    plan: str | None = None  # controller=open_loop|ilqr: a plan.npz (default: the cached plan of env + planner)
+    seed: int = 1000  # evaluation seed, distinct from training seeds: episode i draws start and physics from (seed, i)
+    cache_dir: str = "outputs/plan_cache"  # plan cache (shared with leaper plan)
     plan_seed: int = 0  # planner seed of the cached plan used when plan= is not given
 
     def validate(self) -> "EvalCommand":
@@ -90,11 +95,39 @@ class AblateCommand:
     env: CartPoleConfig = field(default_factory=CartPoleConfig)
     agent: AgentConfig = field(default_factory=AgentConfig)
     ablate: AblationConfig = field(default_factory=AblationConfig)
-    seed: int = 0
+    seed: int = 0  # first training seed (torch, numpy, envs)
 
     def validate(self) -> "AblateCommand":
         check_seed("seed", self.seed)
         return self
+
+
+SCHEMAS = {
+    # (group, name): node. A primary config names `<command>_schema` first in its defaults list; a group's
+    # YAML option names its group's base first (`defaults: [base_scene, _self_]`).
+    (None, "plan_schema"): PlanCommand,
+    (None, "train_schema"): TrainCommand,
+    (None, "eval_schema"): EvalCommand,
+    (None, "ablate_schema"): AblateCommand,
+    ("env", "base_scene"): EnvConfig,
+    ("env", "base_cartpole"): CartPoleConfig,
+    ("planner", "base_planner"): PlannerConfig,
+    ("reset", "base_reset"): ResetConfig,
+    ("agent", "base_agent"): AgentConfig,
+    ("controller", "base_controller"): ControllerConfig,
+}
+
+
+def register_schemas() -> None:
+    """Store the schemas in Hydra's ConfigStore (idempotent; done on import of leaper.config and of leaper.conf)."""
+    from hydra.core.config_store import ConfigStore
+
+    cs = ConfigStore.instance()
+    for (group, name), node in SCHEMAS.items():
+        cs.store(group=group, name=name, node=node)
+
+
+register_schemas()
 
 
 def check_seed(key: str, seed: int) -> None:
@@ -134,6 +167,10 @@ def to_typed(cfg: DictConfig, schema: type[T]) -> T:
     try:
         merged = OmegaConf.merge(OmegaConf.structured(schema), data)
         obj = OmegaConf.to_object(merged)
+    except MissingMandatoryValue as exc:  # a `???` of a base schema that the scene (or the command line) must set
+        key = getattr(exc, "full_key", "") or ""
+        raise ConfigError(f"{key}: missing; a scene file sets name, cubes.others and goal.position (see conf/env/env1.yaml), "
+                          f"or give {key}=<value>") from None
     except OmegaConfBaseException as exc:
         raise ConfigError(f"bad config: {_one_line(exc)}") from None
     validate(obj)

@@ -7,27 +7,20 @@ faces exactly the same episodes (paired comparison), and no training seed touche
 Success is the environment's: the target inside the goal disc at the episode's last step, with
 no simulator fault.
 
-`run_eval(cfg, run_dir)` is `leaper eval`: it resolves the plan or checkpoint, builds the
-controller, evaluates, and writes `eval.rrd`, `rollouts.mcap` and then `eval.json` (last, atomically:
-a folder with an `eval.json` holds a complete evaluation).
+`leaper eval` (leaper/cli/eval_job.py) and `leaper train`'s final evaluation both call it, so both
+write the same eval.json schema (`EvalResult.to_json`).
 """
 
 from __future__ import annotations
 
 import time
 from dataclasses import asdict, dataclass, field
-from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
-from leaper.errors import ArtifactError, ConfigError
-from leaper.io import write_json_atomic
 from leaper.stats import wilson_interval
 
-if TYPE_CHECKING:
-    from leaper.config import EvalCommand
-    from leaper.planning.plan import Plan
 
 
 @dataclass
@@ -147,93 +140,3 @@ def _start_index(episode: int, starts: np.ndarray | None, start_ids: list[int] |
         return None
     k = episode % len(starts)
     return int(start_ids[k]) if start_ids is not None else k
-
-
-# --- leaper eval -----------------------------------------------------------------------------
-def check_inputs(cfg: "EvalCommand") -> None:
-    """Input errors of `leaper eval`, raised before any run folder exists (cli/eval.py calls it per job)."""
-    name = cfg.controller.name
-    if cfg.eval.start == "plan" and name != "policy":
-        raise ConfigError(f"eval.start=plan is for controller=policy ({name} follows its plan from its first state); use eval.start=S")
-    if name == "policy":
-        if cfg.checkpoint is None:
-            raise ConfigError("controller=policy needs checkpoint=<run folder of leaper train or a checkpoint file>")
-        if not Path(cfg.checkpoint).exists():
-            raise ArtifactError(f"checkpoint={cfg.checkpoint}: no such file or folder")
-        if cfg.eval.start == "plan" and cfg.plan is None:
-            _train_run_plan(cfg.checkpoint)
-    if cfg.plan is not None:  # any controller: a policy reads it too with eval.start=plan
-        from leaper.planning.plan import Plan
-
-        Plan.load(cfg.plan).check_env(cfg.env.name)
-
-
-def _train_run_plan(checkpoint: str) -> Path:
-    """The plan.npz a `leaper train` run keeps (the plan it reset from), for a run folder or a checkpoint in it."""
-    ckpt = Path(checkpoint)
-    folder = ckpt if ckpt.is_dir() else ckpt.parent.parent  # <run>/checkpoints/final.pt
-    if not (folder / "plan.npz").is_file():
-        raise ArtifactError(f"eval.start=plan: {checkpoint} has no plan.npz beside it (a HER run, or a bare checkpoint); "
-                            "give plan=<plan.npz>")
-    return folder / "plan.npz"
-
-
-def resolve_plan(cfg: "EvalCommand", scene) -> "Plan | None":
-    from leaper.planning.plan import Plan
-
-    if cfg.plan is not None:
-        plan = Plan.load(cfg.plan)
-        plan.meta.setdefault("path", str(cfg.plan))
-    elif cfg.controller.name == "policy":
-        if cfg.eval.start != "plan":
-            return None
-        path = _train_run_plan(cfg.checkpoint)
-        plan = Plan.load(path)
-        plan.meta.setdefault("path", str(path))
-    else:
-        from leaper.planning import get_plan
-
-        plan = get_plan(scene, cfg.planner, cfg.plan_seed, cfg.cache_dir)
-    plan.check_scene(scene, plan.meta.get("path"))
-    return plan
-
-
-def run_eval(cfg: "EvalCommand", run_dir: Path) -> EvalResult:
-    from leaper.control.controllers import make_controller, plan_horizon
-    from leaper.envs.rearrangement import RearrangementEnv
-    from leaper.scene import Scene
-
-    run_dir = Path(run_dir)
-    scene = Scene.from_config(cfg.env)
-    plan = resolve_plan(cfg, scene)
-    horizon = scene.horizon if cfg.controller.name == "policy" else plan_horizon(scene, plan)
-    t0 = time.perf_counter()
-    controller = make_controller(cfg.controller, scene, plan=plan, checkpoint=cfg.checkpoint, horizon=horizon)
-    setup_s = time.perf_counter() - t0
-    env = RearrangementEnv(scene, num_envs=min(cfg.eval.num_envs, cfg.eval.episodes), seed=cfg.seed,
-                           randomise=cfg.eval.randomise, obs_noise=cfg.eval.obs_noise)
-    env.horizon = horizon  # plan-following baselines run as long as their plan (see plan_horizon)
-    starts = start_ids = None
-    if cfg.eval.start == "plan":  # the plan's valid reset states, as `leaper train` resets to them
-        start_ids = plan.reset_state_ids(scene)
-        starts = plan.states[start_ids]
-    try:
-        result = evaluate(env, controller, cfg.eval.episodes, cfg.seed, cfg.eval.action_delay, starts=starts, start_ids=start_ids)
-    finally:
-        env.close()
-    result.settings.update(controller_setup_s=setup_s, checkpoint=cfg.checkpoint, controller_config=asdict(cfg.controller))
-    if start_ids is not None:
-        result.settings["start_states"] = len(start_ids)  # the plan's valid reset states (eval.episodes / this = passes)
-    if plan is not None:
-        result.settings["plan"] = {k: plan.meta.get(k) for k in ("path", "env", "contact", "seed", "solved", "goal_distance_m")}
-        result.settings["plan"]["steps"] = len(plan)
-    info = getattr(controller, "info", None)
-    if callable(info):
-        result.settings["controller_info"] = info()
-    from leaper.viz.eval_viz import write_eval_recording, write_rollouts_mcap
-
-    n_rec = min(cfg.eval.record_episodes, result.episodes)
-    write_eval_recording(run_dir / "eval.rrd", scene, result, plan, n_rec, recording_id=run_dir.name)
-    write_rollouts_mcap(run_dir / "rollouts.mcap", scene, result, n_rec)
-    write_json_atomic(run_dir / "eval.json", result.to_json())
-    return result

@@ -213,7 +213,7 @@ def tiny_command(run_dir: Path, plan: Path, *extra: str):
 
 
 def test_resume_without_a_checkpoint_and_corrupt_checkpoint_fail_cleanly(tmp_path, plan_file):
-    from leaper.learning.train import train
+    from leaper.cli.train_job import train
 
     with pytest.raises(ArtifactError, match="train.resume=true but") as e:
         train(tiny_command(tmp_path, plan_file, "train.resume=true"), tmp_path)
@@ -267,7 +267,7 @@ def test_the_policy_file_evaluates_like_its_checkpoint_and_is_not_a_training_che
     import json
 
     from leaper.learning.policy import load_policy
-    from leaper.learning.train import train
+    from leaper.cli.train_job import train
 
     small, full = full_dir / "policy.pt", full_dir / "checkpoints" / "final.pt"
     assert small.stat().st_size < full.stat().st_size / 5

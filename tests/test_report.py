@@ -15,6 +15,7 @@ from leaper.analysis.runs import find_runs
 def make_run(folder, command, config, files, status="completed", **info):
     (folder / ".hydra").mkdir(parents=True)
     (folder / ".hydra" / "config.yaml").write_text(yaml.safe_dump(config))
+    (folder / ".hydra" / "overrides.yaml").write_text(yaml.safe_dump([f"seed={config.get('seed')}"]))  # as Hydra records them
     (folder / "run.json").write_text(json.dumps({"command": command, "status": status, **info}))
     for name, text in files.items():
         (folder / name).write_text(text)
@@ -114,7 +115,8 @@ def test_report_cli_writes_figures_and_every_run(sweep):
     for f in ("learning_curves.png", "learning_curves.svg", "episodes_to_80.png", "episodes_to_80.svg"):
         assert (out / f).stat().st_size > 1000
     listing = md.split("## Runs")[1]
-    assert listing.count("| train |") == 6 and listing.count("| eval |") == 4 and listing.count("| plan |") == 4
+    assert listing.count("`leaper train seed=") == 6 and listing.count("`leaper eval seed=") == 4
+    assert listing.count("`leaper plan seed=") == 4
     table_row = next(line for line in md.splitlines() if line.startswith("| env1 | 0.10 ["))
     assert "| 0.97 [" in table_row  # the policy cell pools only the runs from S
     assert "Not in the tables: 1 eval runs with `eval.start=plan`" in md and "from_plan" in md
@@ -164,5 +166,7 @@ def test_a_resumed_run_is_reported_with_the_episodes_and_training_time_it_really
     rows = "episodes,env_steps,updates,wall_s,success_rate\n0,0,0,0.0,0.0\n100,5000,2000,600.0,0.1\n200,10000,4000,1200.0,0.2\n"
     make_run(tmp_path / "run", "train", cfg, {"metrics.csv": rows, "eval.json": eval_json("env1", "policy", 0.2)}, wall_s=30.0)
     (tmp_path / "run" / ".hydra" / "resume-1").mkdir()
+    (tmp_path / "run" / ".hydra" / "resume-1" / "overrides.yaml").write_text(yaml.safe_dump(["train.resume=true", "train.episodes=200"]))
     text = build_report([tmp_path], tmp_path / "report").read_text()
     assert "| env1 | QS LeaPER | 0 | 200 | 2 x 40 | 100 / 20 | 100 | 20.0 (20.0-20.0) |" in text
+    assert "`leaper train seed=0; then leaper train train.resume=true train.episodes=200` |" in text  # how to repeat it

@@ -1,22 +1,6 @@
 # A learned policy from `leaper train` (give checkpoint=<run folder or checkpoint file>).
-name: policy               # controller kind
-tracking_gain: 0.5         # (open_loop only)
-iterations: 30             # (iLQR only)
-tol: 0.0001                # (iLQR only)
-max_seconds: 60.0          # (iLQR only)
-regularization: control    # (iLQR only)
-fd_eps: 0.002              # (iLQR only)
-coords: pose               # (iLQR only)
-fd_timestep: 0.01          # (iLQR only)
-linearization: step        # (iLQR only)
-w_hand: 0.1                # (iLQR only)
-w_target: 10.0             # (iLQR only)
-w_cubes: 0.0               # (iLQR only)
-w_yaw: 0.1                 # (iLQR only)
-w_velocity: 0.01           # (iLQR only)
-w_control: 1.0             # (iLQR only)
-w_terminal: 1000.0         # (iLQR only)
-replan_every: 0            # (iLQR only)
-window: 15                 # (iLQR only)
-window_iterations: 3       # (iLQR only)
-terminal: goal             # (iLQR only)
+# Every key, its default and comment: ControllerConfig in leaper/control/config.py.
+defaults:
+  - base_controller        # the typed controller config
+  - _self_
+name: policy

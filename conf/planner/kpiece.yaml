@@ -1,6 +1,6 @@
 # PC-RRT's problem searched by KPIECE1 instead of RRT: same model and goal, grid-guided expansion.
 # The fastest configuration measured here for the walled scenes (benchmarks/planning_time.py).
 defaults:
-  - pcrrt                  # every key as in pcrrt.yaml (each commented there), except:
+  - base_planner           # the typed planner config (leaper/planning/config.py)
   - _self_
 algorithm: kpiece          # KPIECE1 with a projection on (target x, target y, hand x, hand y)

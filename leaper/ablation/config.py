@@ -1,4 +1,4 @@
-"""Typed schema of the `ablate:` block of `conf/ablate.yaml` (the CartPole study); values are commented there."""
+"""Typed schema, with its defaults, of the `ablate:` block of `leaper ablate` (the CartPole study)."""
 
 from __future__ import annotations
 
@@ -12,15 +12,15 @@ KL_ESTIMATORS = ("histogram", "knn")
 
 @dataclass
 class OptimalPolicyConfig:
-    """iLQR cost weights for pi* and the number of its rollouts from S that form O (`ablate.optimal`)."""
+    """pi* = iLQR from x_I to (x_G, 0, 0, 0); O = the states of its rollouts from S (`ablate.optimal`)."""
 
-    q_running: list[float] = field(default_factory=lambda: [1.0, 0.1, 1.0, 0.1])
-    q_final: list[float] = field(default_factory=lambda: [1000.0, 100.0, 1000.0, 100.0])
-    r: float = 0.001
-    iterations: int = 100
-    tol: float = 1e-6
-    rollouts: int = 500
-    seed: int = 0
+    q_running: list[float] = field(default_factory=lambda: [1.0, 0.1, 1.0, 0.1])  # per-step weights on (x - x_G, x_dot, theta, theta_dot)
+    q_final: list[float] = field(default_factory=lambda: [1000.0, 100.0, 1000.0, 100.0])  # final-state weights: at x_G, at rest, pole up
+    r: float = 0.001  # cost weight on force^2 (N^-2)
+    iterations: int = 100  # maximum iLQR iterations
+    tol: float = 1e-6  # iLQR stops when the relative cost decrease falls below this
+    rollouts: int = 500  # pi* rollouts from S whose states form O
+    seed: int = 0  # seed of those S draws and of the KL reference sample (fixed across training seeds)
 
     def validate(self) -> "OptimalPolicyConfig":
         for key in ("q_running", "q_final"):
@@ -36,24 +36,26 @@ class OptimalPolicyConfig:
 
 @dataclass
 class AblationConfig:
-    panels: list[str] = field(default_factory=lambda: ["b", "c", "d"])
-    ratios: list[float] = field(default_factory=lambda: [0.0, 0.25, 0.5, 1.0])
-    seeds: int = 3
+    """Lambda^{A=a}_{B,C}: P(A) = a, P(B) = (1 - a) r, P(C) = (1 - a)(1 - r), with r swept per panel."""
+
+    panels: list[str] = field(default_factory=lambda: ["b", "c", "d"])  # b: Lambda^{O=0}_{U,S}, c: Lambda^{U=0}_{O,S}, d: Lambda^{S=0.5}_{O,U}
+    ratios: list[float] = field(default_factory=lambda: [0.0, 0.25, 0.5, 1.0])  # r swept in each panel: the share of B (U in b, O in c, d)
+    seeds: int = 3  # training seeds per setting: seed, seed+1, ..., seed+seeds-1
     # One setting only (for Hydra multirun: one job per panel, ratio and seed); null = the panels x ratios grid.
     panel: str | None = None
     ratio: float | None = None
-    episodes: int = 300
-    num_envs: int = 8
-    updates_per_cycle: int = 160
-    eval_every: int = 25
-    eval_episodes: int = 200
-    kl_estimator: str = "histogram"
-    kl_bins: int = 8
-    kl_smoothing: float = 0.01
-    kl_k: int = 1
-    kl_reference: int = 2000
-    workers: int = 2
-    collect: str | None = None
+    episodes: int = 300  # training episodes per setting and seed
+    num_envs: int = 8  # CartPoles stepped as a batch during training (episodes per collection round)
+    updates_per_cycle: int = 160  # gradient updates after each collection round: 20 per episode, as baselines' 40 per 2
+    eval_every: int = 25  # KL and success rate are measured every this many training episodes (and at 0)
+    eval_episodes: int = 200  # rollouts of the deterministic policy from S per measurement (success rate; one KL sample each)
+    kl_estimator: str = "histogram"  # KL(rho_pi || O) estimator: histogram (binned, smoothed) | knn (Wang, Kulkarni & Verdu 2009)
+    kl_bins: int = 8  # histogram: bins per state axis over the state bounds (+1 overflow bin at each end)
+    kl_smoothing: float = 0.01  # histogram: pseudo-count added to every bin of O (keeps the KL finite)
+    kl_k: int = 1  # knn: k of the k-nearest-neighbour estimator
+    kl_reference: int = 2000  # knn: i.i.d. states of O that every estimate compares against
+    workers: int = 2  # trainings run in parallel processes (one torch thread each)
+    collect: str | None = None  # a multirun folder: merge its jobs' ablation.csv into figures, train nothing
     optimal: OptimalPolicyConfig = field(default_factory=OptimalPolicyConfig)
 
     def validate(self) -> "AblationConfig":

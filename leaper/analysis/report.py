@@ -279,6 +279,7 @@ def _write(runs: list[Run], out: Path, threshold: float, paths) -> str:
         lines += ["## Incomplete runs (not in the aggregates above)", "", "| run | command | problems |", "|---|---|---|"]
         lines += [f"| `{display_path(r.path)}` | {r.command} | {'; '.join(r.problems)} |" for r in bad]
         lines.append("")
-    lines += ["## Runs", "", "| run | command | env | method | seed | status |", "|---|---|---|---|---|---|"]
-    lines += [f"| `{display_path(r.path)}` | {r.command} | {r.env} | {r.method} | {r.seed} | {r.status} |" for r in runs]
+    lines += ["## Runs", "", "Each run's command line is Hydra's record of it (`.hydra/overrides.yaml`, and each resume's).", "",
+              "| run | env | method | seed | status | command line |", "|---|---|---|---|---|---|"]
+    lines += [f"| `{display_path(r.path)}` | {r.env} | {r.method} | {r.seed} | {r.status} | `{r.command_line}` |" for r in runs]
     return "\n".join(lines) + "\n"

@@ -74,6 +74,19 @@ class Run:
         return str(self.config.get("env", {}).get("name", "?"))
 
     @property
+    def command_line(self) -> str:
+        """The command that made the run, from Hydra's saved overrides (`.hydra/overrides.yaml`), then each resume's
+        (`.hydra/resume-<k>/overrides.yaml`, written by `train.resume=true`): what a reader types to repeat it."""
+        lines = []
+        for folder in [self.path / ".hydra", *sorted((self.path / ".hydra").glob("resume-*"), key=lambda p: natural_key(p.name))]:
+            try:
+                overrides = yaml.safe_load((folder / "overrides.yaml").read_text()) or []
+            except (OSError, yaml.YAMLError):
+                continue
+            lines.append(" ".join(["leaper", self.command, *(str(o) for o in overrides)]))
+        return "; then ".join(lines) if lines else "?"
+
+    @property
     def seed(self) -> int | None:
         return self.config.get("seed")
 

@@ -1,8 +1,10 @@
-"""Typed schemas of `conf/controller/*.yaml` and the `eval:` block of `conf/eval.yaml`."""
+"""Typed schemas, with their defaults, of `conf/controller/*.yaml` and the `eval:` block of `leaper eval`."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+
+from omegaconf import II
 
 from leaper.errors import ConfigError
 
@@ -11,7 +13,9 @@ CONTROLLERS = ("policy", "open_loop", "ilqr")
 
 @dataclass
 class ControllerConfig:
-    name: str = "policy"
+    """One controller kind and every kind's settings (each option of conf/controller/ sets `name` only)."""
+
+    name: str = "policy"  # policy (a leaper train run) | open_loop (the paper's Open-Loop) | ilqr (iLQR tracking)
     # open_loop: velocity command = plan velocity + tracking_gain * (planned hand pose - hand pose) / dt
     tracking_gain: float = 0.5
     # iLQR (used when name == "ilqr")
@@ -81,13 +85,17 @@ class ControllerConfig:
 
 @dataclass
 class EvalConfig:
-    episodes: int = 100
-    num_envs: int = 8
-    randomise: bool = True
-    obs_noise: bool = False
-    action_delay: int = 0
+    episodes: int = 100  # evaluation episodes
+    num_envs: int = 8  # environments stepped as a batch
+    # Randomised physics and observation noise follow the scene's env.randomisation.enabled and env.obs_noise.enabled
+    # (one knob each); eval.randomise / eval.obs_noise=true|false override them for this evaluation (leaper eval says so).
+    randomise: bool = II("env.randomisation.enabled")
+    obs_noise: bool = II("env.obs_noise.enabled")
+    action_delay: int = 0  # apply each action this many control steps late (robustness beyond the paper)
     record_episodes: int = 100  # at most this many episodes go into eval.rrd and rollouts.mcap
-    start: str = "S"  # S (the task's start distribution) | plan (episode i from plan state i mod n, at rest)
+    # S: episodes start from the task's start distribution (the paper's test). plan: episode i starts at rest in plan
+    # state i mod n (controller=policy; the train run's plan.npz or plan=), and eval.json gets by_start_index.
+    start: str = "S"
 
     def validate(self) -> "EvalConfig":
         if self.episodes < 1:

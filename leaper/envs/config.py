@@ -1,93 +1,114 @@
-"""Typed schema of `conf/env/*.yaml`: the Scene (geometry and task) plus the MuJoCo physics settings.
+"""Typed schema of a scene, `conf/env/*.yaml`: the Scene (geometry and task) plus the MuJoCo physics settings.
 
-Values live in the YAML files (each key is commented there); this module gives them types and
-checks them. Lengths are metres, angles radians, poses (x, y, yaw) in the table's world frame.
+The defaults below are the base scene that every scene file extends (its defaults list names
+`base_scene`, registered with Hydra's ConfigStore in leaper/config.py): the paper's table, hand,
+cubes, start noise, 10 Hz control, action limits, physics and randomisation. A scene file sets what
+is its own: `name`, `cubes.others`, `goal.position` (mandatory, `???` here) and usually `walls`.
+Lengths are metres, angles radians, poses [x, y, yaw] in the table's world frame (x to the right,
+y away from the robot).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+from omegaconf import MISSING
+
 from leaper.errors import ConfigError
 
 
 @dataclass
 class TableConfig:
+    """Table top, also the planner's state-space bounds: bodies' centres stay inside."""
+
     x_min: float = 0.0
     x_max: float = 1.0
     y_min: float = 0.0
     y_max: float = 0.8
-    friction: float = 0.5
+    friction: float = 0.5  # nominal sliding friction of the table surface
 
 
 @dataclass
 class HandConfig:
-    start: list[float] = field(default_factory=lambda: [0.5, 0.1, 0.0])
-    # Footprint as boxes in the hand frame: [centre_x, centre_y, size_x, size_y].
-    boxes: list[list[float]] = field(default_factory=lambda: [[0.0, 0.0, 0.13, 0.03]])
-    mass: float = 1.0
-    friction: float = 0.5
+    """BarrettHand-like footprint on an SE(2) base (slide x, slide y, hinge yaw)."""
+
+    start: list[float] = field(default_factory=lambda: [0.5, 0.08, 0.0])  # x_I of the hand; at yaw 0 the fingers point to +y
+    # Footprint boxes in the hand frame, [centre_x, centre_y, size_x, size_y]: a 13 x 3 cm palm and two
+    # 2 x 3.5 cm fingers, which make a 9 cm wide, 3.5 cm deep cradle.
+    boxes: list[list[float]] = field(default_factory=lambda: [[0.0, 0.0, 0.13, 0.03], [-0.055, 0.0325, 0.02, 0.035],
+                                                              [0.055, 0.0325, 0.02, 0.035]])
+    mass: float = 1.0  # kg (velocity-servoed, so mass matters little)
+    friction: float = 0.5  # nominal friction of the hand's surfaces
 
 
 @dataclass
 class CubesConfig:
-    size: float = 0.08
-    mass: float = 0.3
-    friction: float = 0.5
-    target: list[float] = field(default_factory=lambda: [0.5, 0.2, 0.0])
-    others: list[list[float]] = field(default_factory=list)
+    """The target (green) and the two movable cubes (blue)."""
+
+    size: float = 0.08  # side length, 8 cm as in the paper
+    mass: float = 0.3  # nominal mass, kg
+    friction: float = 0.5  # nominal friction
+    target: list[float] = field(default_factory=lambda: [0.5, 0.2, 0.0])  # x_I of the target, in front of the hand
+    others: list[list[float]] = MISSING  # x_I of cube 2 and cube 3: the scene file places them (near the path)
 
 
 @dataclass
 class StartNoiseConfig:
-    position: float = 0.02
-    yaw: float = 0.2
+    """The test-time start distribution S: x_I plus uniform noise on every body (redrawn while bodies overlap)."""
+
+    position: float = 0.02  # +- metres on x and y
+    yaw: float = 0.2  # +- radians
 
 
 @dataclass
 class GoalConfig:
-    position: list[float] = field(default_factory=lambda: [0.5, 0.6])
-    radius: float = 0.05
+    position: list[float] = MISSING  # x_G of the target, [x, y]: the scene file sets it
+    radius: float = 0.05  # goal disc radius (success and reward 0 inside)
 
 
 @dataclass
 class PhysicsConfig:
-    timestep: float = 0.002
-    kv: list[float] = field(default_factory=lambda: [200.0, 200.0, 2.0])
-    force_factor: float = 6.0
-    hand_armature: float = 0.01
-    hand_height: float = 0.06
-    threads: int = 2
+    """MuJoCo model settings (not part of the scene as the planner sees it: changing them never replans)."""
+
+    timestep: float = 0.002  # simulation step; control_dt / timestep = 50 substeps per control
+    kv: list[float] = field(default_factory=lambda: [200.0, 200.0, 2.0])  # velocity-actuator gains of the hand's x, y, yaw
+    force_factor: float = 6.0  # actuator force range = force_factor * kv * action limit (clamping makes yaw oscillate)
+    hand_armature: float = 0.01  # joint armature of the hand: keeps the yaw servo stable
+    hand_height: float = 0.06  # height of the hand's boxes, which float 2 mm above the table
+    threads: int = 2  # worker threads that step a batch of environments (1 when two runs share two cores)
 
 
 @dataclass
 class RandomisationConfig:
-    enabled: bool = True
-    mass_std: float = 2.0
-    friction_std: float = 2.0
-    min_fraction: float = 0.05
+    """Per-episode domain randomisation (the paper's appendix), seeded. docs/scenes.md gives the law's real mean/median."""
+
+    enabled: bool = True  # false = nominal physics in every episode
+    mass_std: float = 2.0  # mass of movable bodies ~ Normal(nominal, mass_std * nominal)
+    friction_std: float = 2.0  # friction of all bodies ~ Normal(nominal, friction_std * nominal)
+    min_fraction: float = 0.05  # a draw below min_fraction * nominal is invalid and redrawn
 
 
 @dataclass
 class ObsNoiseConfig:
+    """Optional observation noise (the paper's real-robot training)."""
+
     enabled: bool = False
-    position: float = 0.01
-    yaw: float = 0.1
+    position: float = 0.01  # uniform +- metres on every body's x, y
+    yaw: float = 0.1  # uniform +- radians on every body's yaw
 
 
 @dataclass
 class EnvConfig:
-    name: str = "env1"
+    name: str = MISSING  # scene name, stored in plans, checkpoints and eval.json
     table: TableConfig = field(default_factory=TableConfig)
     hand: HandConfig = field(default_factory=HandConfig)
     cubes: CubesConfig = field(default_factory=CubesConfig)
-    # Immovable obstacles: [centre_x, centre_y, size_x, size_y, yaw].
-    walls: list[list[float]] = field(default_factory=list)
+    walls: list[list[float]] = field(default_factory=list)  # immovable obstacles [centre_x, centre_y, size_x, size_y, yaw]
     start_noise: StartNoiseConfig = field(default_factory=StartNoiseConfig)
     goal: GoalConfig = field(default_factory=GoalConfig)
-    horizon: int = 50
-    control_dt: float = 0.1
-    action_limits: list[float] = field(default_factory=lambda: [0.25, 0.25, 2.5])
+    horizon: int = 50  # control steps per episode (50 in Env 1 and 2, 150 in Env 3)
+    control_dt: float = 0.1  # seconds per control step: the policy acts at 10 Hz
+    action_limits: list[float] = field(default_factory=lambda: [0.25, 0.25, 2.5])  # |vx| m/s, |vy| m/s, |wz| rad/s (the paper's)
     physics: PhysicsConfig = field(default_factory=PhysicsConfig)
     randomisation: RandomisationConfig = field(default_factory=RandomisationConfig)
     obs_noise: ObsNoiseConfig = field(default_factory=ObsNoiseConfig)

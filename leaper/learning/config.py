@@ -1,4 +1,4 @@
-"""Typed schemas of `conf/reset/*.yaml`, `conf/agent/*.yaml` and the `train:` block of `conf/train.yaml`."""
+"""Typed schemas, with their defaults, of `conf/reset/*.yaml`, `conf/agent/*.yaml` and the `train:` block of `leaper train`."""
 
 from __future__ import annotations
 
@@ -14,15 +14,16 @@ class ResetConfig:
     The start distribution S gets the remaining probability 1 - alpha - uniform - optimal.
     """
 
-    alpha: float = 0.5  # probability of a plan state (Algorithm 1); 0 = vanilla HER
-    plan: str | None = None  # path to a plan.npz; None = plan (or reuse the cached plan) before training
-    uniform: float = 0.0  # probability of a uniform state U (CartPole study)
-    optimal: float = 0.0  # probability of a state of the optimal visitation distribution O (CartPole study)
-    # Which plan state a planned reset uses (leaper/learning/curriculum.py): uniform (Algorithm 1) or frontier.
+    alpha: float = 0.5  # probability that an episode starts from a plan state (Algorithm 1); 0 = vanilla HER
+    plan: str | None = None  # path to a plan.npz; None = plan with the planner config (cached by content hash) first
+    uniform: float = 0.0  # probability of a uniform state U (CartPole study only)
+    optimal: float = 0.0  # probability of a state of the optimal visitation distribution O (CartPole study only)
+    # Which plan state a planned reset uses (leaper/learning/curriculum.py): uniform (Algorithm 1) | frontier (a
+    # curriculum beyond the paper: plan states weighted by p(1-p), p their running success estimate).
     plan_sampling: str = "uniform"
-    frontier_floor: float = 0.2  # frontier: share of the plan draws that stays uniform over all states
-    frontier_bandwidth: float = 3.0  # frontier: Gaussian smoothing of the success estimates, in plan states
-    frontier_memory: float = 500.0  # forgetting of the estimates: 1 - 1/memory per plan episode
+    frontier_floor: float = 0.2  # frontier: share of the plan draws that stays uniform, so no plan state is ever starved
+    frontier_bandwidth: float = 3.0  # frontier: Gaussian smoothing of the success estimates over neighbouring plan states
+    frontier_memory: float = 500.0  # frontier: forgetting; counts decay by 1 - 1/memory per episode from the plan
 
     def validate(self) -> "ResetConfig":
         from leaper.learning.curriculum import PLAN_SAMPLING
@@ -49,23 +50,32 @@ class ResetConfig:
 
 @dataclass
 class AgentConfig:
-    hidden: int = 256
-    layers: int = 3
+    """DDPG + HER with the hyperparameters of OpenAI baselines' HER, which the paper follows (except action_l2)."""
+
+    hidden: int = 256  # units per hidden layer of actor and critic
+    layers: int = 3  # hidden layers
+    # Adam learning rates. The paper states 0.01; baselines' HER (whose defaults the paper says it kept) uses 0.001,
+    # and so do we: a minimal DDPG+HER calibration run learned Env 1 with it.
     lr_actor: float = 1e-3
     lr_critic: float = 1e-3
-    batch_size: int = 256
-    gamma: float | None = None  # None = 1 - 1/T (T = horizon)
-    polyak: float = 0.95
-    action_l2: float = 0.05  # baselines: 1.0 (README "The action penalty")
-    noise_std: float = 0.2
-    random_eps: float = 0.3
-    her_k: int = 4
-    norm_clip: float = 5.0
-    buffer_size: int = 1_000_000
-    # fused: the cycle's updates in one call without autograd (ddpg.FusedHERDDPGUpdate); torchrl: HERDDPGLoss
-    # with autograd, one call per update (the reference the fused path is tested against). Same algorithm.
+    batch_size: int = 256  # transitions per gradient update
+    gamma: float | None = None  # discount; None (null) = 1 - 1/T with T the horizon (baselines' HER)
+    polyak: float = 0.95  # target networks: theta' <- polyak * theta' + (1 - polyak) * theta, once per cycle
+    # Weight of the actor's action-L2 penalty (on normalised actions). Baselines' 1.0 makes the policy creep when
+    # goals are ~1 m away: Env 2 learned only with 0.05, and Env 1 faster (docs/commands/train.md, "The action penalty").
+    action_l2: float = 0.05
+    noise_std: float = 0.2  # Gaussian exploration noise on the normalised action
+    random_eps: float = 0.3  # probability of a uniformly random action
+    her_k: int = 4  # HER replay goals per real goal: her_ratio = 1 - 1/(1 + k) = 0.8
+    norm_clip: float = 5.0  # normalised observations and goals are clipped to +- norm_clip
+    buffer_size: int = 1_000_000  # replay capacity in transitions
+    # How the cycle's gradient steps run, the same algorithm either way: fused = one HER sample per cycle and a
+    # hand-written backward without autograd (ddpg.FusedHERDDPGUpdate, tested to give HERDDPGLoss's parameters);
+    # torchrl = TorchRL's HERDDPGLoss + autograd, one call per update (the reference the fused path is tested against).
     update: str = "fused"
-    compile: bool = False  # fused only: torch.compile each step's math (+7 % here, after a first compile of minutes)
+    # fused only: torch.compile each step's gradient math (inductor). Same numbers (tested), but only +7 % updates
+    # per CPU second here, after a first compile of ~3 minutes.
+    compile: bool = False
 
     def validate(self) -> "AgentConfig":
         for key in ("hidden", "layers", "batch_size", "buffer_size"):
@@ -88,24 +98,26 @@ class AgentConfig:
 
 @dataclass
 class TrainConfig:
-    episodes: int = 5000
-    num_envs: int = 2
+    episodes: int = 5000  # training episodes in total
+    num_envs: int = 2  # environments stepped as a batch: each cycle plays one episode in each
+    # Gradient steps (batch agent.batch_size) per cycle: baselines' HER, 40 per 2 episodes (num_envs=4 halves
+    # the updates per episode: ~1.6x faster, ~2x the episodes; docs/commands/train.md).
     updates_per_cycle: int = 40
-    eval_every: int = 100
-    eval_episodes: int = 20
-    eval_num_envs: int = 20
-    final_eval_episodes: int = 100
-    final_eval_seed: int = 1000  # leaper eval's default seed: the final eval.json is what `leaper eval` of the run gives
-    checkpoint_every: int = 500
-    record_rollouts: int = 3
-    torch_threads: int = 2
-    device: str = "cpu"  # where the networks live and update: cpu | cuda (| cuda:N); envs and replay stay on the host
-    resume: bool = False
-    resume_from: str | None = None
-    # A job that finds checkpoints/last.pt in its own run folder (a preempted Slurm job requeued by
-    # submitit, a relaunched sweep job) continues from it instead of starting over.
+    eval_every: int = 100  # evaluate the deterministic policy every this many training episodes (a metrics.csv row)
+    eval_episodes: int = 20  # episodes per periodic evaluation (from S, randomised physics)
+    eval_num_envs: int = 20  # evaluation environments stepped as a batch
+    final_eval_episodes: int = 100  # episodes of the final evaluation written to eval.json
+    final_eval_seed: int = 1000  # its seed: leaper eval's default, so `leaper eval` of the run repeats the same episodes
+    checkpoint_every: int = 500  # write checkpoints/last.pt every this many episodes (and on Ctrl-C)
+    record_rollouts: int = 3  # evaluation rollouts drawn top-down in train.rrd at every evaluation
+    torch_threads: int = 2  # torch intra-op threads (2 = both cores of a CI-like machine; 1 when runs share a machine)
+    device: str = "cpu"  # where the networks update: cpu | cuda (| cuda:N); envs, replay buffer and evaluation stay on the host
+    resume: bool = False  # continue the run in this run folder (hydra.run.dir=<it>) from checkpoints/last.pt
+    resume_from: str | None = None  # or continue from this checkpoint file / run folder (its final or last checkpoint)
+    # A job that finds checkpoints/last.pt in its own run folder (a preempted Slurm job requeued by submitit, a
+    # relaunched sweep job) continues from it instead of starting over.
     auto_resume: bool = True
-    export_onnx: bool = True
+    export_onnx: bool = True  # write policy.onnx (normalisers + actor) at the end
 
     def validate(self) -> "TrainConfig":
         for key in ("episodes", "num_envs", "updates_per_cycle", "eval_every", "eval_episodes", "eval_num_envs",

@@ -3,7 +3,8 @@
 - `plan_scene(scene, planner_cfg, seed, progress=None, tree_max=0) -> (Plan, PlannerStats)`
 - `get_plan(scene, planner_cfg, seed, cache_dir, progress=None) -> Plan` (content-hash cache)
 - `replay(scene, plan, contact=None, substeps=None) -> states [T+1, 4, 3]` (pymunk, from x_I)
-- `run_plan(scene, planner_cfg, seed, run_dir, ...)`: what `leaper plan` does (all artifacts)
+
+`leaper plan`'s job (the run folder's artifacts) is leaper/cli/plan_job.py.
 
 Names are imported lazily: `leaper.config` imports `leaper.planning.config` for every command,
 which should not pull in pymunk. OMPL itself is imported only in the search's own process.
@@ -19,7 +20,6 @@ _EXPORTS = {
     "get_plan": "leaper.planning.cache",
     "planner_code_version": "leaper.planning.cache",
     "replay": "leaper.planning.rollout",
-    "run_plan": "leaper.planning.run",
 }
 __all__ = list(_EXPORTS)
 

@@ -1,4 +1,4 @@
-"""Typed schema of `conf/planner/*.yaml` (PC-RRT settings); every key is commented in the YAML."""
+"""Typed schema of `conf/planner/*.yaml`: PC-RRT settings and their defaults (`base_planner` in the ConfigStore)."""
 
 from __future__ import annotations
 
@@ -12,22 +12,33 @@ ALGORITHMS = ("rrt", "kpiece", "est", "syclop_rrt", "syclop_est")
 
 @dataclass
 class PlannerConfig:
-    contact: str = "quasistatic"
-    algorithm: str = "rrt"
-    time_limit: float = 60.0
-    goal_bias: float = 0.05
+    """PC-RRT: kinodynamic planning in OMPL whose propagation pushes the objects in a 2-D pymunk model."""
+
+    contact: str = "quasistatic"  # quasistatic (the paper's) | weld (relaxed: target welded to the hand at first contact) | dynamic
+    algorithm: str = "rrt"  # OMPL control planner: rrt (the paper's) | kpiece (KPIECE1) | est | syclop_rrt | syclop_est
+    time_limit: float = 60.0  # seconds of search before giving up (exit code 3, no plan.npz); not part of the plan cache key
+    goal_bias: float = 0.05  # rrt only: probability of growing towards a sampled goal state (target in the goal disc)
+    # The plan must bring the target within goal_fraction * env.goal.radius of the goal: well inside the disc, so a
+    # policy or tracker that ends a little off the plan still succeeds (1.0: plans ended at the disc's edge, e.g.
+    # Env 1's 4.7 cm from the centre of a 5 cm disc).
     goal_fraction: float = 0.5
+    # Metres every cube keeps from every wall (0 = sliding along walls allowed, the earlier plans): a plan that
+    # slides the target along a wall relies on friction the 2-D model knows only nominally.
     clearance: float = 0.02
+    # Replace the plan's transit detours (only the hand moves) by direct moves, checked by replay
+    # (leaper/planning/shortcut.py); false keeps the search's path as found.
     shortcut: bool = True
-    min_control_steps: int = 1
+    min_control_steps: int = 1  # a sampled control is held for min..max control steps of env.control_dt
     max_control_steps: int = 10
-    substeps: int = 10
+    substeps: int = 10  # pymunk steps per control step (10 ms each at 10 Hz control)
+    # Weight of the target's SE(2) subspace in the state distance: RRT then extends nodes whose target is near a
+    # sample (4: Env 3 QS solved 2/10 in 60 s; 10: 4/4).
     target_weight: float = 10.0
-    cell_target: float = 0.04
-    cell_hand: float = 0.08
-    syclop_grid: int = 10
-    progress_period: float = 1.0
-    attempts: int = 1
+    cell_target: float = 0.04  # kpiece/syclop: grid cell size (m) of the projection on the target's x, y
+    cell_hand: float = 0.08  # kpiece: grid cell size (m) of the projection on the hand's x, y
+    syclop_grid: int = 10  # syclop_*: cells per side of the target-xy decomposition of the table
+    progress_period: float = 1.0  # seconds between progress lines (elapsed, tree size, best goal distance)
+    attempts: int = 1  # independent searches (seeds derived from seed); the plan with the fewest steps is kept
 
     def validate(self) -> "PlannerConfig":
         if self.contact not in CONTACT_MODELS:

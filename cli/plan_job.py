@@ -1,4 +1,4 @@
-"""`leaper plan`'s work: plan, then write plan.rrd, plan.mcap, plan.json and plan.npz (npz last)."""
+"""`leaper plan`'s job: plan, then write plan.rrd, plan.mcap, plan.json and plan.npz (npz last)."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""`leaper train`: LeaPER (Algorithm 1) on a rearrangement scene, with every artifact of a run folder.
+"""`leaper train`'s job: LeaPER (Algorithm 1) on a rearrangement scene, with every artifact of a run folder.
 
 run folder: `metrics.csv` (one row per evaluation), `train.rrd` (learning curve, rollouts),
 `checkpoints/last.pt` (periodic, for resume) and `checkpoints/final.pt`, `policy.pt` (the final

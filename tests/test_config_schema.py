@@ -1,0 +1,92 @@
+"""The configuration is Hydra-native: typed schemas in the ConfigStore, each default in one place,
+YAML options that extend a schema and set only what they change, one shared Hydra config."""
+
+from pathlib import Path
+
+import pytest
+import yaml
+from omegaconf import OmegaConf
+
+import leaper.conf
+from leaper.cli.common import compose_jobs
+from leaper.config import SCHEMAS, AblateCommand, EvalCommand, PlanCommand, TrainCommand, flatten
+from leaper.errors import ConfigError
+
+CONF = Path(leaper.conf.__file__).parent
+COMMANDS = {"plan": PlanCommand, "train": TrainCommand, "eval": EvalCommand, "ablate": AblateCommand}
+BASES = {group: name for (group, name) in SCHEMAS if group is not None}
+
+
+def defaults_of(path: Path) -> list:
+    return yaml.safe_load(path.read_text()).get("defaults", [])
+
+
+@pytest.mark.parametrize("command", COMMANDS)
+def test_each_primary_config_starts_from_its_schema_and_the_shared_hydra_config(command):
+    defaults = defaults_of(CONF / f"{command}.yaml")
+    assert defaults[:2] == [f"{command}_schema", "common/hydra"]
+    hydra = compose_jobs(command, [])[0].hydra
+    assert hydra.job.name == command
+    assert hydra.run.dir.startswith(f"outputs/{command}/") and hydra.sweep.dir.startswith(f"outputs/multirun/{command}/")
+
+
+@pytest.mark.parametrize("option", sorted(str(p.relative_to(CONF)) for g in BASES for p in (CONF / g).glob("*.yaml")))
+def test_each_group_option_extends_its_groups_schema(option):
+    group = option.split("/")[0]
+    base = {"env/cartpole.yaml": "base_cartpole"}.get(option, "base_scene" if group == "env" else BASES[group])
+    assert defaults_of(CONF / option)[:1] == [base], f"{option} must start its defaults list with {base}"
+
+
+def test_the_scenes_set_only_what_is_their_own_and_the_rest_comes_from_the_base_scene():
+    own = {"name", "cubes", "walls", "goal", "horizon"}
+    for env in ("env1", "env2", "env3"):
+        text = yaml.safe_load((CONF / "env" / f"{env}.yaml").read_text())
+        assert set(text) - {"defaults"} <= own, env
+        composed = compose_jobs("plan", [f"env={env}"])[0]
+        base = flatten(OmegaConf.to_container(OmegaConf.structured(SCHEMAS[("env", "base_scene")])))
+        scene = flatten(OmegaConf.to_container(composed.env))
+        set_here = flatten({k: v for k, v in text.items() if k != "defaults"})
+        for key, value in scene.items():
+            assert value == set_here.get(key, base[key]), (env, key)  # each value from the file or else the base: one place
+
+
+def test_the_dataclass_defaults_are_what_a_bare_command_composes():
+    """No value is defined twice: what `leaper train` composes is the schema's default unless an option sets it."""
+    composed = flatten(OmegaConf.to_container(compose_jobs("train", [])[0], resolve=False))
+    schema = flatten(OmegaConf.to_container(OmegaConf.structured(TrainCommand)))
+    env1 = flatten({"env": {k: v for k, v in yaml.safe_load((CONF / "env" / "env1.yaml").read_text()).items() if k != "defaults"}})
+    differ = {k for k in schema if not k.startswith("hydra") and composed[k] != schema[k]}
+    assert differ <= set(env1), differ
+
+
+@pytest.mark.parametrize("override, message", [
+    ("env.horizon=abc", "env.horizon=abc: Value 'abc' of type 'str' could not be converted to Integer"),
+    ("train.episodes=1.5", "train.episodes=1.5: Value '1.5' of type 'float' could not be converted to Integer"),
+    ("agent.hiden=3", "agent.hiden: unknown key; did you mean agent.hidden?"),
+    ("env=base_scene", "env.name: missing; a scene file sets name, cubes.others and goal.position"),
+    ("env=cartpole", "env=cartpole: CartPole is the `leaper ablate` study's env"),
+    ("env=env9", "env=env9: unknown option; available: cartpole, env1, env2, env3"),
+])
+def test_hydra_checks_types_and_keys_while_composing_in_one_line(override, message):
+    with pytest.raises(ConfigError) as exc:
+        from leaper.cli.common import typed_jobs
+
+        typed_jobs("train", TrainCommand, [override])
+    assert message in str(exc.value) and "\n" not in str(exc.value)
+
+
+def test_a_scene_file_with_a_bad_key_or_value_is_refused_naming_the_file(tmp_path):
+    from leaper.cli.common import typed_jobs
+
+    (tmp_path / "env").mkdir()
+    scene = tmp_path / "env" / "mine.yaml"
+    body = "defaults: [base_scene, _self_]\nname: mine\ngoal: {position: [0.5, 0.6]}\ncubes:\n"
+    scene.write_text(body + "  otherz: [[0.3, 0.3, 0.0], [0.7, 0.5, 0.0]]\n")
+    with pytest.raises(ConfigError, match=r"env.cubes.otherz \(in env/mine.yaml\): unknown key; did you mean env.cubes.others\?"):
+        typed_jobs("plan", PlanCommand, ["--config-dir", str(tmp_path), "env=mine"])
+    scene.write_text(body + "  others: [[0.3, 0.3, 0], [0.7, 0.5, 0.0]]\n")
+    with pytest.raises(ConfigError, match=r"env.cubes.others\[0\] \(in env/mine.yaml\): .* \(write a float such as 0.0, not 0\)"):
+        typed_jobs("plan", PlanCommand, ["--config-dir", str(tmp_path), "env=mine"])
+    scene.write_text(body + "  others: [[0.3, 0.3, 0.0], [0.7, 0.5, 0.0]]\n")
+    cfg = typed_jobs("plan", PlanCommand, ["--config-dir", str(tmp_path), "env=mine"])[0]
+    assert cfg.env.name == "mine" and cfg.env.horizon == 50 and len(cfg.env.hand.boxes) == 3  # the rest from the base scene
