@@ -12,7 +12,9 @@ agent:                     # the study's changes to the AgentConfig defaults for
   layers: 2                # hidden layers
   random_eps: 0.1          # random actions 10 % of the time (baselines: 30 %): a random 10 N push topples the pole
   noise_std: 0.1           # Gaussian exploration noise on the normalised force (baselines: 0.2), same reason
-  action_l2: 1.0           # baselines' value, with which the study was measured (the scenes' default is 0.05)
+  polyak: 0.9              # target networks move 10 % after every (one-episode) round: with 0.95 per 8-episode round the
+                           # critic's values stayed near -1..-3 where a failed state is worth ~-30, and no mixture learned
+                           # (agent.action_l2 keeps the default 0.05: with baselines' 1.0 the learners stayed at the zero-force policy)
 hydra:
   job:
     name: ablate

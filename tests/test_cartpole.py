@@ -53,12 +53,11 @@ def test_goal_env_interface_shapes_and_partial_reset(cfg):
 
 def test_physics_conserves_energy_without_force_and_forces_push_the_cart(cfg):
     env = CartPoleEnv(cfg, num_envs=2)
-    s0 = np.array([[0.0, 0.0, 0.4, 0.0], [0.0, 0.5, -1.0, 2.0]])
-    env.reset(s0)
+    s = s0 = np.array([[0.0, 0.0, 0.4, 0.0], [0.0, 0.5, -1.0, 2.0]])
     e0 = energy(s0, cfg)
     for _ in range(100):  # 5 s of free swinging: RK4 keeps the frictionless system's energy
-        env.step(np.zeros((2, 1)))
-    np.testing.assert_allclose(energy(env.get_states(), cfg), e0, rtol=1e-3)
+        s = env.dynamics(s, np.zeros((2, 1)))  # the dynamics alone (the env freezes a fallen pole)
+    np.testing.assert_allclose(energy(s, cfg), e0, rtol=1e-3)
     # A push to +x accelerates the cart to +x and tips the pole back.
     env.reset(np.zeros((2, 4)))
     env.step(np.array([[cfg.force_max], [100.0]]))  # over the limit: clipped to force_max
@@ -73,13 +72,43 @@ def test_reward_is_zero_only_at_x_goal_with_the_pole_up(cfg):
     ag = np.array([[cfg.goal_x, 0.0], [cfg.goal_x + 0.9 * tx, -0.9 * tt], [cfg.goal_x + 1.1 * tx, 0.0],
                    [cfg.goal_x, 1.1 * tt], [cfg.goal_x, np.pi], [0.0, 0.0]])
     assert env.compute_reward(ag, np.broadcast_to(g, ag.shape)).tolist() == [0, 0, -1, -1, -1, -1]
-    # Angles compare on the circle (HER relabels goals with any achieved angle).
-    assert env.compute_reward(np.array([0.0, np.pi - 0.05]), np.array([0.0, -np.pi + 0.05])) == 0
+    # A goal's angle is not compared: the pole must be up even for a goal HER relabelled with a falling pole's angle.
+    assert env.compute_reward(np.array([0.3, 0.9 * tt]), np.array([0.3, 1.0])) == 0
+    assert env.compute_reward(np.array([0.3, 1.0]), np.array([0.3, 1.0])) == -1
+    assert env.compute_reward(np.array([0.3, np.pi - 0.05]), np.array([0.3, -np.pi + 0.05])) == -1
     # Step reward and success agree with compute_reward; a fallen pole at x_G is not success.
     env = CartPoleEnv(cfg, num_envs=2)
     env.reset(np.array([[cfg.goal_x, 0.0, 0.0, 0.0], [cfg.goal_x, 0.0, np.pi, 0.0]]))
     step = env.step(np.zeros((2, 1)))
     assert step.reward.tolist() == [0, -1] and step.success.tolist() == [True, False]
+
+
+def test_leaving_the_bounds_is_an_absorbing_failure(cfg):
+    """The cart off the track or the pole fallen (x or theta outside the bounds) freezes the state until the
+    fixed horizon ends; every remaining step scores -1, and the episode is no success."""
+    env = CartPoleEnv(cfg, num_envs=3)
+    lo, hi = np.asarray(cfg.bounds_low), np.asarray(cfg.bounds_high)
+    starts = np.array([[0.0, 0.0, 0.0, 0.0], [0.0, 0.0, 0.9 * hi[2], 0.0], [0.95 * hi[0], 2.0, 0.0, 0.0]])
+    env.reset(starts)
+    assert not env.failed.any()
+    for _ in range(3):
+        step = env.step(np.zeros((3, 1)))
+    assert env.failed.tolist() == [False, True, True]  # pole fell past the theta bound; cart ran off the track
+    frozen = env.get_states()
+    assert env.out_of_bounds(frozen).tolist() == [False, True, True]
+    for _ in range(cfg.horizon - 3):
+        step = env.step(np.full((3, 1), cfg.force_max))
+        np.testing.assert_array_equal(env.get_states()[1:], frozen[1:])  # absorbing: no force moves it again
+        assert step.reward[1:].tolist() == [-1, -1] and not step.success[1:].any()
+    assert step.done.all()  # the horizon still ends every episode at once
+    # A reset clears the failure (a reset state outside the bounds is failed at once).
+    env.reset(np.array([[cfg.goal_x, 0, 0, 0], [0, 0, 0, 0], [0, 0, 1.5 * hi[2], 0]]))
+    assert env.failed.tolist() == [False, False, True]
+    # pi*'s rollouts, made without the env, are judged by the same rule.
+    traj = np.zeros((2, cfg.horizon + 1, 4))
+    traj[:, -1, 0] = cfg.goal_x
+    traj[1, 5, 2] = 1.1 * hi[2]  # fell on the way, though back up at x_G at the end
+    assert env.successful(traj).tolist() == [True, False]
 
 
 def test_start_and_uniform_distributions_have_their_supports(cfg):
@@ -151,3 +180,5 @@ def test_bad_cartpole_config_is_one_line_error(cfg):
         dataclasses.replace(cfg, goal_x=5.0).validate()
     with pytest.raises(ConfigError, match="bounds_low"):
         dataclasses.replace(cfg, bounds_low=[0, 0, 0, 0], bounds_high=[0, 1, 1, 1]).validate()
+    with pytest.raises(ConfigError, match="goal region must lie inside"):
+        dataclasses.replace(cfg, goal_tolerance_theta=1.0).validate()  # a pole up to 1 rad would be failure and goal at once

@@ -44,9 +44,12 @@ class AblationConfig:
     # One setting only (for Hydra multirun: one job per panel, ratio and seed); null = the panels x ratios grid.
     panel: str | None = None
     ratio: float | None = None
-    episodes: int = 300  # training episodes per setting and seed
-    num_envs: int = 8  # CartPoles stepped as a batch during training (episodes per collection round)
-    updates_per_cycle: int = 160  # gradient updates after each collection round: 20 per episode, as baselines' 40 per 2
+    episodes: int = 600  # training episodes per setting and seed (the O-rich mixtures reached 1.0 by 300-550, seed 0)
+    # CartPoles stepped as a batch during training: episodes per collection round, after each of which the target
+    # networks move once (agent.polyak). 8 per round (with polyak 0.95) left Q at -1..-3 instead of ~-30 after 800
+    # episodes and nothing learned; 1 per round learned (docs/commands/ablate.md).
+    num_envs: int = 1
+    updates_per_cycle: int = 20  # gradient updates after each collection round: 20 per episode, as baselines' 40 per 2
     eval_every: int = 25  # KL and success rate are measured every this many training episodes (and at 0)
     eval_episodes: int = 200  # rollouts of the deterministic policy from S per measurement (success rate; one KL sample each)
     kl_estimator: str = "histogram"  # KL(rho_pi || O) estimator: histogram (binned, smoothed) | knn (Wang, Kulkarni & Verdu 2009)

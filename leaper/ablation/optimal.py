@@ -81,7 +81,7 @@ def optimal_state_distribution(env: CartPoleEnv, cfg: OptimalPolicyConfig, rng: 
     """O: states of `cfg.rollouts` pi* rollouts from S. Fails loudly if pi* does not solve the task."""
     result = solve_optimal_policy(env, cfg)
     traj = rollout_optimal_policy(env, result, env.sample_start(rng, cfg.rollouts))
-    optimal = OptimalStates(trajectories=traj, success=env.in_goal(traj[:, -1]))
+    optimal = OptimalStates(trajectories=traj, success=env.successful(traj))
     if optimal.success_rate < 0.9:
         raise LeaperError(
             f"iLQR's pi* reaches the goal in only {optimal.success_rate:.0%} of rollouts from S "

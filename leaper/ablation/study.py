@@ -157,7 +157,7 @@ def run_study(env_cfg: CartPoleConfig, agent_cfg: AgentConfig, cfg: AblationConf
     # The estimator's floor: pi* itself, scored like a learned policy (fresh S draws), against O.
     floor_rng = np.random.default_rng(cfg.optimal.seed + 1)
     pi_star_traj = rollout_optimal_policy(env, result, env.sample_start(floor_rng, cfg.eval_episodes))
-    floor = {"kl": reference.divergence(pi_star_traj, floor_rng), "success_rate": float(env.in_goal(pi_star_traj[:, -1]).mean())}
+    floor = {"kl": reference.divergence(pi_star_traj, floor_rng), "success_rate": float(env.successful(pi_star_traj).mean())}
     with atomic_path(run_dir / "optimal.npz") as tmp:
         np.savez(tmp, trajectories=optimal.trajectories, X=result.X, U=result.U, K=result.K)
     log(f"ablate: pi* from iLQR ({result.reason}, {result.iterations} iterations, {result.seconds:.1f} s): "

@@ -12,9 +12,18 @@ clipped to +-force_max, held for one control step. Goal-conditioned view (the sa
 rearrangement envs, so the same DDPG+HER trains on it):
 - observation (5-d): x, x_dot, sin theta, cos theta, theta_dot (angles as sin/cos: no 2 pi jump);
 - achieved goal (2-d): (x, theta wrapped to [-pi, pi)); desired goal: (x_G, 0) = "cart at x_G, pole up";
-- reward 0 when |x - x_G| <= goal_tolerance_x and |theta - theta_G| <= goal_tolerance_theta, else -1;
-- success: inside that region at the episode's last step; fixed horizon, no early termination
-  (a fallen pole keeps swinging: the episode just scores -1 until its end).
+- reward 0 when |x - g_x| <= goal_tolerance_x and |theta| <= goal_tolerance_theta, else -1: the
+  goal is the cart position (the paper: "the agent must reach the goal x_G") reached with the pole
+  up; the goal's angle coordinate (0 in the desired goal) is not compared, so a goal HER relabels
+  with a falling pole's angle still asks for the pole up: no relabelled goal rewards toppling it;
+- failure, as in the classic CartPole (Barto et al. 1983; Gym): the cart leaving the track
+  (x outside [bounds_low[0], bounds_high[0]]) or the pole falling (theta outside
+  [bounds_low[2], bounds_high[2]]). The horizon is fixed, so a failure does not end the episode:
+  the state freezes where it left the bounds (absorbing) and every remaining step scores -1. A
+  frozen state lies outside the bounds, so it is never in the goal box and the observation tells
+  it apart (the MDP stays Markov), and HER's relabelled rewards remain a function of
+  (achieved goal, goal) alone;
+- success: inside the goal region at the episode's last step (hence never having failed).
 """
 
 from __future__ import annotations
@@ -31,23 +40,30 @@ STATE_NAMES = ("x", "x_dot", "theta", "theta_dot")
 
 @dataclass
 class CartPoleConfig:
-    """Typed schema of `conf/env/cartpole.yaml` (every key is commented there)."""
+    """CartPole of the paper's motivating example (`leaper ablate` only): move the cart from rest at x = 0 to x_G
+    without the pole falling (CartPole's failure rule; see the module doc for the goal and reward).
 
-    name: str = "cartpole"
-    cart_mass: float = 1.0
-    pole_mass: float = 0.1
-    pole_half_length: float = 1.0
-    gravity: float = 9.81
-    force_max: float = 10.0
-    control_dt: float = 0.1
-    substeps: int = 4
-    horizon: int = 30
-    goal_x: float = 0.5
-    goal_tolerance_x: float = 0.1
-    goal_tolerance_theta: float = 0.2
+    Analytic frictionless cart-pole dynamics (Barto et al. 1983 / Florian 2007, Gym's masses, a longer
+    pole), RK4, batched in numpy. State (x, x_dot, theta, theta_dot): metres, m/s, radians from
+    upright, rad/s. `base_cartpole` in Hydra's ConfigStore; conf/env/cartpole.yaml extends it.
+    """
+
+    name: str = "cartpole"  # env name; leaper train/eval/plan refuse it (they need a rearrangement scene)
+    cart_mass: float = 1.0  # kg
+    pole_mass: float = 0.1  # kg
+    pole_half_length: float = 1.0  # m, pivot to the pole's centre of mass (a 2 m pole: slower to fall than Gym's 1 m)
+    gravity: float = 9.81  # m/s^2
+    force_max: float = 10.0  # N; the action is a horizontal force on the cart in [-force_max, force_max]
+    control_dt: float = 0.1  # s per control step (10 Hz, as the rearrangement envs)
+    substeps: int = 4  # RK4 substeps per control step (25 ms each)
+    horizon: int = 30  # control steps per episode (3 s), fixed: a failure freezes the state, it does not end the episode
+    goal_x: float = 0.5  # x_G, m: the cart position to reach
+    goal_tolerance_x: float = 0.1  # m: |x - x_G| within this counts as at the goal
+    goal_tolerance_theta: float = 0.2  # rad: |theta| within this counts as pole up; every goal, relabelled ones too, needs it
     # S: x_I = (0, 0, 0, 0) plus uniform noise of this half-width per state coordinate.
     start_noise: list[float] = field(default_factory=lambda: [0.05, 0.05, 0.05, 0.05])
-    # State bounds [low, high] per coordinate: the support of U (not walls: the cart may leave them).
+    # State bounds [low, high] per coordinate (x, x_dot, theta, theta_dot): the support of U. Leaving the x or theta
+    # bounds is failure: the state freezes there and every remaining step scores -1.
     bounds_low: list[float] = field(default_factory=lambda: [-2.0, -2.0, -0.6, -2.0])
     bounds_high: list[float] = field(default_factory=lambda: [2.0, 2.0, 0.6, 2.0])
 
@@ -69,6 +85,11 @@ class CartPoleConfig:
             raise ConfigError(f"env.bounds_low={self.bounds_low} must be below env.bounds_high={self.bounds_high}")
         if not self.bounds_low[0] <= self.goal_x <= self.bounds_high[0]:
             raise ConfigError(f"env.goal_x={self.goal_x}: must lie inside the cart bounds [{self.bounds_low[0]}, {self.bounds_high[0]}]")
+        lo, hi = self.bounds_low, self.bounds_high
+        if not (lo[0] < self.goal_x - self.goal_tolerance_x and self.goal_x + self.goal_tolerance_x < hi[0]
+                and lo[2] < -self.goal_tolerance_theta and self.goal_tolerance_theta < hi[2]):
+            raise ConfigError(f"env.goal_x={self.goal_x} +- goal_tolerance_x={self.goal_tolerance_x}, +- goal_tolerance_theta="
+                              f"{self.goal_tolerance_theta}: the goal region must lie inside the x and theta bounds (outside them is failure)")
         return self
 
 
@@ -134,6 +155,7 @@ class CartPoleEnv:
         self.rng = np.random.default_rng(seed)  # start-state draws S when reset() gets no states
         self.states = np.tile(self.start_state, (self.num_envs, 1))
         self.t = np.zeros(self.num_envs, dtype=np.int64)
+        self.failed = np.zeros(self.num_envs, dtype=bool)
 
     # --- GoalEnv --------------------------------------------------------------------------
     def sample_start(self, rng: np.random.Generator, n: int) -> np.ndarray:
@@ -145,11 +167,16 @@ class CartPoleEnv:
         return rng.uniform(self.bounds[0], self.bounds[1], size=(n, 4))
 
     def compute_reward(self, achieved_goal: np.ndarray, desired_goal: np.ndarray) -> np.ndarray:
-        """0 inside the goal box (cart within tolerance of x_G, pole within tolerance of its goal angle), else -1."""
+        """0 with the cart within goal_tolerance_x of the goal's x and the pole up (|theta| <= goal_tolerance_theta), else -1.
+
+        The goal's angle is ignored: the desired goal's is 0 (up) anyway, and a HER-relabelled goal's
+        is whatever angle that later step had, often a falling pole's; rewarding the arrival at *that*
+        angle would make toppling the pole a goal HER trains for (see the module doc)."""
         ag, g = np.asarray(achieved_goal, dtype=np.float64), np.asarray(desired_goal, dtype=np.float64)
         dx = np.abs(ag[..., 0] - g[..., 0])
-        dth = np.abs(wrap_angle(ag[..., 1] - g[..., 1]))  # angles: compare on the circle
-        inside = (dx <= self.tolerance[0]) & (dth <= self.tolerance[1])
+        # The pole must be up, whatever angle a relabelled goal carries: HER must not make a fallen pole a goal.
+        up = np.abs(wrap_angle(ag[..., 1])) <= self.tolerance[1]
+        inside = (dx <= self.tolerance[0]) & up
         return -(~inside).astype(np.float32)
 
     def reset(self, states: np.ndarray | None = None, mask: np.ndarray | None = None) -> dict[str, np.ndarray]:
@@ -161,11 +188,14 @@ class CartPoleEnv:
             raise InvalidStateError("CartPole reset state: every coordinate must be finite")
         self.states[idx] = states
         self.t[idx] = 0
+        self.failed[idx] = self.out_of_bounds(states)
         return self.observe()
 
     def step(self, action: np.ndarray) -> Step:
         action = np.asarray(action, dtype=np.float64).reshape(self.num_envs, 1)
-        self.states = self.dynamics(self.states, action)
+        # Failed envs stay frozen where they left the bounds (absorbing); the others step and may fail now.
+        self.states = np.where(self.failed[:, None], self.states, self.dynamics(self.states, action))
+        self.failed |= self.out_of_bounds(self.states)
         self.t += 1
         obs = self.observe()
         reward = self.compute_reward(obs["achieved_goal"], obs["desired_goal"])
@@ -176,7 +206,7 @@ class CartPoleEnv:
             desired_goal=obs["desired_goal"],
             reward=reward,
             done=(self.t >= self.horizon) | fault,
-            success=(reward == 0) & ~fault,
+            success=(reward == 0) & ~fault & ~self.failed,
             fault=fault,
         )
 
@@ -196,6 +226,18 @@ class CartPoleEnv:
         pass
 
     # --- helpers for iLQR and the study ----------------------------------------------------
+    def out_of_bounds(self, states: np.ndarray) -> np.ndarray:
+        """Whether C-states [..., 4] have failed: the cart off the track or the pole fallen (x or theta outside the bounds)."""
+        s = np.asarray(states)
+        x, th = s[..., 0], wrap_angle(s[..., 2])
+        return ~((x >= self.bounds[0, 0]) & (x <= self.bounds[1, 0]) & (th >= self.bounds[0, 2]) & (th <= self.bounds[1, 2]))
+
+    def successful(self, trajectories: np.ndarray) -> np.ndarray:
+        """Whether trajectories [..., T+1, 4] (rolled out without the env, e.g. pi*'s) succeed: never out of
+        bounds and in the goal region at the last step, the test `step` applies."""
+        traj = np.asarray(trajectories)
+        return self.in_goal(traj[..., -1, :]) & ~self.out_of_bounds(traj).any(axis=-1)
+
     def in_goal(self, states: np.ndarray) -> np.ndarray:
         """Whether C-states [..., 4] are in the goal region (the success test of the last step)."""
         return self.compute_reward(achieved_goal(states), np.broadcast_to(self.goal, np.shape(states)[:-1] + (2,))) == 0
