@@ -92,8 +92,11 @@ def compose_jobs(command: str, argv: list[str], schema: type | None = None) -> l
         batches = BasicSweeper.split_arguments(task, None)
         return [hydra.config_loader.load_sweep_config(master, list(job)) for batch in batches for job in batch]
     except (HydraException, OmegaConfBaseException, ValueError) as exc:
-        if "is not a subclass of" in str(exc) and ("CartPoleConfig" in str(exc)):  # the env group holds both kinds
-            raise ConfigError(_env_kind_message(command, overrides)) from None
+        if "is not a subclass of" in str(exc) and "CartPoleConfig" in str(exc):  # the env group holds both kinds
+            from leaper.config import env_kind_message
+
+            choice = next((o.split("=", 1)[1] for o in overrides if o.split("=", 1)[0] in ("env", "+env")), None)
+            raise ConfigError(env_kind_message(command == "ablate", choice)) from None
         raise ConfigError(_hydra_message(exc, schema)) from None
     finally:
         GlobalHydra.instance().clear()
@@ -118,14 +121,6 @@ def typed_jobs(command: str, schema: type, argv: list[str]) -> list:
 def compose_typed(config_name: str, schema: type, overrides: list[str]):
     """One job's typed config for a list of overrides (and, as on the command line, `--config-dir DIR`)."""
     return typed_jobs(config_name, schema, list(overrides))[0]
-
-
-def _env_kind_message(command: str, overrides: list[str]) -> str:
-    """conf/env holds rearrangement scenes and CartPole, whose schemas differ; each command takes only its kind."""
-    choice = next((o.split("=", 1)[1] for o in overrides if o.split("=", 1)[0] in ("env", "+env")), None)
-    if command == "ablate":
-        return f"env={choice}: leaper ablate runs the CartPole study only; use env=cartpole (the default)"
-    return f"env={choice}: CartPole is the `leaper ablate` study's env; this command needs a scene (env=env1|env2|env3 or your own)"
 
 
 def _hydra_message(exc: Exception, schema: type | None = None) -> str:
@@ -158,8 +153,9 @@ def _hydra_message(exc: Exception, schema: type | None = None) -> str:
 
 
 def _first_line(message: str) -> str:
-    line = message.strip().splitlines()[0].strip()
-    return line + (" (write a float such as 0.0, not 0)" if "incompatible with type hint 'float'" in line else "")
+    from leaper.config import with_float_hint
+
+    return with_float_hint(message.strip().splitlines()[0].strip())
 
 
 def _closest_key(key: str, schema: type) -> str | None:

@@ -119,7 +119,7 @@ SCHEMAS = {
 
 
 def register_schemas() -> None:
-    """Store the schemas in Hydra's ConfigStore (idempotent; done on import of leaper.config and of leaper.conf)."""
+    """Store the schemas in Hydra's ConfigStore (idempotent; done on import of this module, which leaper.conf imports)."""
     from hydra.core.config_store import ConfigStore
 
     cs = ConfigStore.instance()
@@ -154,9 +154,20 @@ def _one_line(exc: Exception) -> str:
     key = getattr(exc, "full_key", None)
     lines = [ln.strip() for ln in str(msg).splitlines() if ln.strip() and not ln.strip().startswith(("full_key", "object_type"))]
     text = "; ".join(lines)
-    if "(int) is incompatible with type hint 'float'" in text:
-        text += " (write a float such as 0.0, not 0)"
+    text = with_float_hint(text)
     return f"{key}: {text}" if key and key not in text else text
+
+
+def with_float_hint(text: str) -> str:
+    """OmegaConf refuses an int in a list of floats (`[0.3, 0.3, 0]`): say the fix."""
+    return text + (" (write a float such as 0.0, not 0)" if "(int) is incompatible with type hint 'float'" in text else "")
+
+
+def env_kind_message(ablate: bool, name) -> str:
+    """conf/env holds rearrangement scenes and CartPole; each command takes only its kind: the one-line refusal."""
+    if ablate:
+        return f"env={name}: leaper ablate runs the CartPole study only; use env=cartpole (the default)"
+    return f"env={name}: CartPole is the `leaper ablate` study's env; this command needs a scene (env=env1|env2|env3 or your own)"
 
 
 def to_typed(cfg: DictConfig, schema: type[T]) -> T:
@@ -186,10 +197,8 @@ def check_env_kind(data: dict, schema: type) -> None:
     if not isinstance(env, dict) or not any(f.name == "env" for f in fields(schema)):
         return
     name = env.get("name")
-    if schema is AblateCommand and name != "cartpole":
-        raise ConfigError(f"env={name}: leaper ablate runs the CartPole study only; use env=cartpole (the default)")
-    if schema is not AblateCommand and name == "cartpole":
-        raise ConfigError("env=cartpole: CartPole is the `leaper ablate` study's env; this command needs env=env1|env2|env3")
+    if (schema is AblateCommand) != (name == "cartpole"):
+        raise ConfigError(env_kind_message(schema is AblateCommand, name))
 
 
 def validate(obj) -> None:

@@ -68,9 +68,9 @@ def test_the_dataclass_defaults_are_what_a_bare_command_composes():
     ("env=env9", "env=env9: unknown option; available: cartpole, env1, env2, env3"),
 ])
 def test_hydra_checks_types_and_keys_while_composing_in_one_line(override, message):
-    with pytest.raises(ConfigError) as exc:
-        from leaper.cli.common import typed_jobs
+    from leaper.cli.common import typed_jobs
 
+    with pytest.raises(ConfigError) as exc:
         typed_jobs("train", TrainCommand, [override])
     assert message in str(exc.value) and "\n" not in str(exc.value)
 
