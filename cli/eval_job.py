@@ -48,23 +48,16 @@ def _train_run_plan(checkpoint: str) -> Path:
 
 
 def resolve_plan(cfg: "EvalCommand", scene) -> "Plan | None":
-    from leaper.planning.plan import Plan
+    """plan=, else (controller=policy with eval.start=plan) the train run's plan.npz, else the planner's cached plan.
+    None for a policy evaluated from S (it needs no plan)."""
+    from leaper.planning.plan import plan_for
 
-    if cfg.plan is not None:
-        plan = Plan.load(cfg.plan)
-        plan.meta.setdefault("path", str(cfg.plan))
-    elif cfg.controller.name == "policy":
+    path = cfg.plan
+    if path is None and cfg.controller.name == "policy":
         if cfg.eval.start != "plan":
             return None
         path = _train_run_plan(cfg.checkpoint)
-        plan = Plan.load(path)
-        plan.meta.setdefault("path", str(path))
-    else:
-        from leaper.planning import get_plan
-
-        plan = get_plan(scene, cfg.planner, cfg.plan_seed, cfg.cache_dir)
-    plan.check_scene(scene, plan.meta.get("path"))
-    return plan
+    return plan_for(scene, cfg.planner, cfg.plan_seed, cfg.cache_dir, path)
 
 
 def run_eval(cfg: "EvalCommand", run_dir: Path) -> EvalResult:

@@ -21,9 +21,9 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from leaper.errors import ArtifactError, LeaperError
+from leaper.errors import ArtifactError
 from leaper.io import atomic_path
-from leaper.planning.plan import Plan
+from leaper.planning.plan import Plan, plan_for
 from leaper.scene import Scene
 
 CHECKPOINTS = "checkpoints"
@@ -40,15 +40,7 @@ class Interrupted(KeyboardInterrupt):
 
 def resolve_plan(cfg, scene: Scene) -> Plan:
     """The plan of `reset.plan`, else the planner's (cached) plan for this scene, planner config and seed."""
-    if cfg.reset.plan:
-        plan = Plan.load(cfg.reset.plan)
-        plan.check_scene(scene, cfg.reset.plan)
-        return plan
-    try:
-        from leaper.planning import get_plan
-    except ImportError:
-        raise LeaperError("no planner available to make a plan: pass reset.plan=<plan.npz> (e.g. from `leaper plan`)") from None
-    return get_plan(scene, cfg.planner, cfg.seed, cfg.cache_dir)
+    return plan_for(scene, cfg.planner, cfg.seed, cfg.cache_dir, cfg.reset.plan or None)
 
 
 def plan_reset_states(plan: Plan, scene: Scene) -> np.ndarray:

@@ -130,6 +130,25 @@ class Plan:
         return ids
 
 
+def plan_for(scene, planner_cfg, seed: int, cache_dir, path: str | Path | None = None) -> Plan:
+    """The plan a command runs on: the file at `path` (checked against `scene`), else the planner's
+    plan for this scene, planner config and seed (from the content-hash cache, planned on a miss).
+
+    `leaper train` (reset.plan=) and `leaper eval` (plan=) both resolve their plan here."""
+    if path is not None:
+        plan = Plan.load(path)
+        plan.meta.setdefault("path", str(path))
+        plan.check_scene(scene, path)
+        return plan
+    try:
+        from leaper.planning.cache import get_plan
+    except ImportError as exc:
+        raise ArtifactError(f"no planner available to make a plan ({exc}): pass a plan.npz from `leaper plan`") from None
+    plan = get_plan(scene, planner_cfg, seed, cache_dir)
+    plan.check_scene(scene, plan.meta.get("path"))
+    return plan
+
+
 def _json(text: str, where: Path) -> dict[str, Any]:
     try:
         data = json.loads(text)
