@@ -62,6 +62,7 @@ class Run:
     problems: list[str] = field(default_factory=list)
     info: dict[str, Any] = field(default_factory=dict)  # run.json: command, status, wall_s, ...
     variant: str = ""  # settings that set this run apart from other train runs of its env (see label_variants)
+    _metrics: list[dict[str, float]] | None = field(default=None, repr=False, compare=False)
 
     @property
     def wall_s(self) -> float | None:
@@ -103,8 +104,11 @@ class Run:
         return json.loads((self.path / name).read_text())
 
     def metrics(self) -> list[dict[str, float]]:
-        with open(self.path / "metrics.csv", newline="") as f:
-            return [{k: _num(v) for k, v in row.items()} for row in csv.DictReader(f)]
+        """metrics.csv's rows, read once per Run (a report asks for them per table and figure). Copies: callers may edit."""
+        if self._metrics is None:
+            with open(self.path / "metrics.csv", newline="") as f:
+                self._metrics = [{k: _num(v) for k, v in row.items()} for row in csv.DictReader(f)]
+        return [dict(row) for row in self._metrics]
 
     @property
     def method(self) -> str:
