@@ -1,0 +1,99 @@
+"""Does iLQR's feedback help on a rearrangement plan? One plan solve, then the LQR gains of its final
+trajectory at several regularisations, each evaluated from S (prints JSON).
+
+  .venv/bin/python benchmarks/ilqr_feedback.py [--env env1] [--plan PLAN.npz] [--episodes 32] [--iterations 60]
+      [--max-seconds 400] [--out benchmarks/results/ilqr_feedback_env1.json]
+
+`leaper eval controller=ilqr` applies u = U*[t] + K[t] (x - X*[t]) with K the LQR gains at the solve's
+final mu (`leaper.control.ilqr`). When the solve ends stalled, that mu is huge and K is ~0: the
+controller is the open-loop U*. This benchmark asks whether any gains would have done better: it
+recomputes the final trajectory's backward pass at mu = 0 and at mu = f * (mean diagonal of Q_uu) for
+f in 1e-3 .. 10, and evaluates each (and K = 0) in nominal and randomised physics, same episodes
+(eval seed 1000). It also reports where U* leaves the target from the plan's own start x_I.
+Without --plan it uses the cached PC-RRT plan of the env (seed 0, `get_plan`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import time
+
+import numpy as np
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--plan", default=None)
+    ap.add_argument("--env", default="env1")
+    ap.add_argument("--episodes", type=int, default=32)
+    ap.add_argument("--iterations", type=int, default=60)
+    ap.add_argument("--max-seconds", type=float, default=400.0)
+    ap.add_argument("--out", default=None, help="also write the JSON here")
+    args = ap.parse_args()
+
+    from leaper.cli.common import compose_typed, machine
+    from leaper.config import EvalCommand
+    from leaper.control.controllers import ILQRController, plan_horizon
+    from leaper.control.ilqr import _errors, backward_pass, linearize_all
+    from leaper.envs.rearrangement import RearrangementEnv
+    from leaper.evaluation import evaluate
+    from leaper.planning.plan import plan_for
+    from leaper.scene import Scene
+
+    cfg = compose_typed("eval", EvalCommand, [f"env={args.env}", "controller=ilqr", "env.physics.threads=1",
+                                              f"controller.iterations={args.iterations}", f"controller.max_seconds={args.max_seconds}"])
+    scene = Scene.from_config(cfg.env)
+    plan = plan_for(scene, cfg.planner, cfg.plan_seed, cfg.cache_dir, args.plan)
+    horizon = plan_horizon(scene, plan)
+    ctl = ILQRController(scene, plan, cfg.controller, horizon=horizon)
+    r, dyn, cost = ctl.result, ctl.dynamics, ctl.cost
+    tq = dyn.target_qpos
+    out = {"benchmark": "ilqr_feedback", "env": args.env, "plan_steps": len(plan.controls), "horizon": horizon,
+           "episodes": args.episodes, "eval_seed": 1000, "solve": r.summary(),
+           "solve_final_mu": r.regularization,
+           "solve_target_goal_distance_m_from_x_I": float(np.linalg.norm(r.X[-1][tq : tq + 2] - scene.goal)),
+           "goal_radius_m": scene.goal_radius, "variants": []}
+    A, B = linearize_all(dyn, r.X, r.U)
+    dX = _errors(dyn, cost, r.X)
+    lim = scene.action_limits
+    scale = None
+    K_solve = r.K.copy()
+    for frac in ("solve", 0.0, 1e-3, 1e-2, 1e-1, 1.0, 10.0, "zero"):
+        if frac == "solve":
+            K, label = K_solve, "the solve's final mu (leaper eval)"
+        elif frac == "zero":
+            K, label = np.zeros_like(K_solve), "K = 0 (open-loop U*)"
+        else:
+            if scale is None:
+                scale = backward_pass(A, B, cost, dX, r.U - cost.u_ref, 0.0, r.U, -lim, lim).quu_scale
+                out["quu_scale"] = scale
+            bp = backward_pass(A, B, cost, dX, r.U - cost.u_ref, frac * scale, r.U, -lim, lim)
+            if bp is None:
+                out["variants"].append({"mu_over_quu": frac, "error": "Q_uu not positive definite"})
+                continue
+            K, label = bp.K, f"mu = {frac:g} x Q_uu scale"
+        r.K = K
+        row = {"gains": label, "gain_abs_max": float(np.abs(K).max())}
+        if frac not in ("solve", "zero"):
+            row["mu_over_quu"] = frac
+        for rand in (False, True):
+            env = RearrangementEnv(scene, num_envs=8, seed=1000, randomise=rand, obs_noise=False)
+            env.horizon = horizon
+            e = evaluate(env, ctl, args.episodes, 1000, 0)
+            key = "randomised" if rand else "nominal"
+            row[key] = {"successes": e.successes, "success_rate": e.success_rate, "mean_final_distance_m": e.mean_final_distance}
+        out["variants"].append(row)
+        print(json.dumps(row), flush=True)
+    out.update(machine=machine(), load=list(os.getloadavg()), python=platform.python_version(), time=time.strftime("%Y-%m-%d %H:%M"))
+    text = json.dumps(out, indent=1)
+    if args.out:
+        with open(args.out, "w") as f:
+            f.write(text + "\n")
+    print(text)
+
+
+if __name__ == "__main__":
+    main()
