@@ -86,7 +86,10 @@ class ControllerConfig:
 @dataclass
 class EvalConfig:
     episodes: int = 100  # evaluation episodes
-    num_envs: int = 8  # environments stepped as a batch
+    # Environments stepped as a batch. 20, as train.eval_num_envs: a policy's actions are a batched float32
+    # forward pass whose last bits depend on the batch size, and pushing amplifies them (2 of 100 Env 2
+    # episodes flipped at 8), so `leaper eval` of a train run repeats its final eval.json only at the same size.
+    num_envs: int = 20
     # Randomised physics and observation noise follow the scene's env.randomisation.enabled and env.obs_noise.enabled
     # (one knob each); eval.randomise / eval.obs_noise=true|false override them for this evaluation (leaper eval says so).
     randomise: bool = II("env.randomisation.enabled")
