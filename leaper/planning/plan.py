@@ -137,7 +137,7 @@ def plan_for(scene, planner_cfg, seed: int, cache_dir, path: str | Path | None =
     `leaper train` (reset.plan=) and `leaper eval` (plan=) both resolve their plan here."""
     if path is not None:
         plan = Plan.load(path)
-        plan.meta.setdefault("path", str(path))
+        plan.meta["path"] = str(path)  # the file it came from, not the path a copy's embedded meta recorded
         plan.check_scene(scene, path)
         return plan
     try:

@@ -1,0 +1,5 @@
+- env=env1
+- reset=her
+- seed=0
+- train.torch_threads=1
+- env.physics.threads=1

@@ -1,0 +1,4 @@
+- env=env1
+- seed=0
+- train.torch_threads=1
+- env.physics.threads=1
