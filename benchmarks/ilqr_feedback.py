@@ -59,7 +59,8 @@ def main() -> None:
     A, B = linearize_all(dyn, r.X, r.U)
     dX = _errors(dyn, cost, r.X)
     lim = scene.action_limits
-    scale = None
+    scale = backward_pass(A, B, cost, dX, r.U - cost.u_ref, 0.0, r.U, -lim, lim).quu_scale
+    out["quu_scale"] = scale
     K_solve = r.K.copy()
     for frac in ("solve", 0.0, 1e-3, 1e-2, 1e-1, 1.0, 10.0, "zero"):
         if frac == "solve":
@@ -67,9 +68,6 @@ def main() -> None:
         elif frac == "zero":
             K, label = np.zeros_like(K_solve), "K = 0 (open-loop U*)"
         else:
-            if scale is None:
-                scale = backward_pass(A, B, cost, dX, r.U - cost.u_ref, 0.0, r.U, -lim, lim).quu_scale
-                out["quu_scale"] = scale
             bp = backward_pass(A, B, cost, dX, r.U - cost.u_ref, frac * scale, r.U, -lim, lim)
             if bp is None:
                 out["variants"].append({"mu_over_quu": frac, "error": "Q_uu not positive definite"})

@@ -6,10 +6,10 @@ from pathlib import Path
 
 import pytest
 
+from leaper.control.config import EvalConfig
 from leaper.control.controllers import PolicyController
 from leaper.envs.rearrangement import RearrangementEnv
 from leaper.evaluation import evaluate
-from leaper.learning.policy import load_policy
 from tests.conftest import load_scene
 
 POLICIES = Path(__file__).resolve().parents[1] / "policies"
@@ -21,12 +21,13 @@ SHIPPED = [("env1.pt", "env1", 18), ("env2.pt", "env2", 18)]
 def test_a_shipped_policy_repeats_its_final_evaluation(name, env, successes):
     path = POLICIES / name
     assert path.stat().st_size < 2_000_000  # a policy file, not a training checkpoint
-    policy = load_policy(path)
-    assert policy.meta["env"] == env
+    controller = PolicyController(path)
+    assert controller.policy.meta["env"] == env
     scene = load_scene(env)
-    assert policy.meta["scene_hash"] == scene.hash  # the shipped scene file has not changed under it
-    run = RearrangementEnv(scene, num_envs=20, seed=1000, randomise=True, threads=1)
-    result = evaluate(run, PolicyController(path), 20, 1000)
+    assert controller.policy.meta["scene_hash"] == scene.hash  # the shipped scene file has not changed under it
+    # leaper eval's default batch size, which the README's claim (it repeats the run's own evaluation) rests on
+    run = RearrangementEnv(scene, num_envs=EvalConfig().num_envs, seed=1000, randomise=True, threads=1)
+    result = evaluate(run, controller, 20, 1000)
     assert result.successes == successes
 
 
