@@ -131,7 +131,10 @@ def _hydra_message(exc: Exception, schema: type | None = None) -> str:
     merging = re.match(r"Error merging override (\S+)", text)
     if merging and exc.__cause__ is not None:  # a value the schema's type refuses: say why, as the schema does
         cause = getattr(exc.__cause__, "msg", None) or str(exc.__cause__)
-        return f"{merging.group(1)}: {_first_line(cause)}"
+        hint = ""
+        if merging.group(1).startswith("seed=[") and schema is not None and "seeds" in getattr(schema, "__dataclass_fields__", {}):
+            hint = "; several seeds in one process: seeds=[0,1,...] (a run folder each), or a sweep: -m seed=0,1,..."
+        return f"{merging.group(1)}: {_first_line(cause)}{hint}"
     composing = re.match(r"In '([^']+)': (\w+) raised while composing config: (.*?) full_key: (\S+)", text)
     if composing:  # a YAML file's key or value that its schema refuses
         where, kind, message, key = composing.groups()

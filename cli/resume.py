@@ -57,15 +57,17 @@ def resume_argv(argv: list[str]) -> list[str]:
         raise ConfigError("train.resume=true needs hydra.run.dir=<the run folder to continue>")
     run = Path(str(values["hydra.run.dir"]))
     config = saved_config(run)
-    if not (run / "checkpoints" / "last.pt").is_file():
-        raise ArtifactError(f"train.resume=true but {run / 'checkpoints' / 'last.pt'} does not exist; "
-                            "pass hydra.run.dir=<the run folder to continue>")
-    if not config.is_file():
-        raise ArtifactError(f"train.resume=true: {config} is missing, so the run's own settings are unknown; "
-                            "start a new run with train.resume_from=<its checkpoints/last.pt> and the settings you want")
     from omegaconf import OmegaConf
 
-    saved = OmegaConf.load(config)
+    saved = OmegaConf.load(config) if config.is_file() else None
+    # a seeds=[...] run continues each seed from its own seed_<k>/checkpoints/last.pt
+    seeds = saved.get("seeds") if saved is not None else None
+    for last in [run / f"seed_{s}" / "checkpoints" / "last.pt" for s in seeds] if seeds else [run / "checkpoints" / "last.pt"]:
+        if not last.is_file():
+            raise ArtifactError(f"train.resume=true but {last} does not exist; pass hydra.run.dir=<the run folder to continue>")
+    if saved is None:
+        raise ArtifactError(f"train.resume=true: {config} is missing, so the run's own settings are unknown; "
+                            "start a new run with train.resume_from=<its checkpoints/last.pt> and the settings you want")
     kept = []
     for o in parsed:
         key = o.key_or_group

@@ -15,7 +15,8 @@ from __future__ import annotations
 import csv
 import signal
 import sys
-from dataclasses import asdict
+from contextlib import contextmanager
+from dataclasses import asdict, replace
 from pathlib import Path
 
 import numpy as np
@@ -114,94 +115,191 @@ class ProgressBar:
         self.bar.close()
 
 
-def train(cfg, run_dir: Path) -> dict:
-    """Run (or resume) one training job described by a `TrainCommand`; returns eval.json's content."""
-    from leaper.envs.rearrangement import RearrangementEnv
-    from leaper.learning.policy import export_onnx
-    from leaper.learning.reset import ResetDistribution
-    from leaper.learning.trainer import Trainer
+class SeedJob:
+    """One seed's training in its run folder: the trainer with its callbacks (resumed if asked), then its artifacts."""
 
-    torch.set_num_threads(cfg.train.torch_threads)
-    run_dir = Path(run_dir)
-    scene = Scene.from_config(cfg.env)
-    resume_path = _resume_path(cfg, run_dir)
-    plan = None
-    if cfg.reset.alpha > 0:
-        # A resumed run keeps the plan it started with, even if the planner (or its cache) changed since.
-        resumed_plan = run_dir / "plan.npz" if resume_path is not None and not cfg.reset.plan else None
-        plan = Plan.load(resumed_plan) if resumed_plan is not None and resumed_plan.is_file() else resolve_plan(cfg, scene)
-        plan.stamp(scene).save(run_dir)
-    env_seed, eval_seed = (int(s.generate_state(1)[0]) for s in np.random.SeedSequence(cfg.seed).spawn(2))
-    env = RearrangementEnv(scene, num_envs=cfg.train.num_envs, seed=env_seed)
-    eval_env = RearrangementEnv(scene, num_envs=min(cfg.train.eval_num_envs, cfg.train.eval_episodes), seed=eval_seed)
-    resets = ResetDistribution.from_config(cfg.reset, start=env.sample_start,
-                                           plan=plan_reset_states(plan, scene) if plan is not None else None)
-    meta = {"env": scene.name, "scene_hash": scene.hash, "alpha": cfg.reset.alpha, "config": asdict(cfg)}
-    trainer = Trainer(env, eval_env, resets, cfg.agent, cfg.train, seed=cfg.seed, meta=meta)
-    trainer.checkpoint_path = run_dir / CHECKPOINTS / "last.pt"
-    if resume_path is not None:
-        trainer.load(resume_path)
-        print(f"leaper train: resumed from {resume_path} at {trainer.counters['episodes']} episodes", file=sys.stderr)
-    callbacks = [MetricsCSV(run_dir / "metrics.csv", trainer.history)]
-    if trainer.plan_sampler is not None:
-        callbacks.append(PlanStatesCSV(run_dir / "plan_states.csv", trainer.counters["next_eval"] if resume_path is not None else None))
-    recording = _recording(cfg, run_dir, scene, trainer.history)
-    callbacks += [recording] if recording is not None else []
-    bar = ProgressBar(cfg.train.episodes, trainer.counters["episodes"]) if cfg.progress else None
-    callbacks += [bar] if bar is not None else []
-    trainer.callbacks = callbacks
-    # Ctrl-C, and SIGTERM (`kill`, Slurm's preemption and time limit, a launcher shutting down):
-    # finish the cycle, save checkpoints/last.pt, exit with 128 + the signal's number.
+    def __init__(self, cfg, run_dir: Path):
+        from leaper.envs.rearrangement import RearrangementEnv
+        from leaper.learning.reset import ResetDistribution
+        from leaper.learning.trainer import Trainer
+
+        self.cfg, self.run_dir = cfg, Path(run_dir)
+        self.scene = scene = Scene.from_config(cfg.env)
+        resume_path = _resume_path(cfg, self.run_dir)
+        plan = None
+        if cfg.reset.alpha > 0:
+            # A resumed run keeps the plan it started with, even if the planner (or its cache) changed since.
+            resumed_plan = self.run_dir / "plan.npz" if resume_path is not None and not cfg.reset.plan else None
+            plan = Plan.load(resumed_plan) if resumed_plan is not None and resumed_plan.is_file() else resolve_plan(cfg, scene)
+            plan.stamp(scene).save(self.run_dir)
+        env_seed, eval_seed = (int(s.generate_state(1)[0]) for s in np.random.SeedSequence(cfg.seed).spawn(2))
+        self.env = RearrangementEnv(scene, num_envs=cfg.train.num_envs, seed=env_seed)
+        self.eval_env = RearrangementEnv(scene, num_envs=min(cfg.train.eval_num_envs, cfg.train.eval_episodes), seed=eval_seed)
+        resets = ResetDistribution.from_config(cfg.reset, start=self.env.sample_start,
+                                               plan=plan_reset_states(plan, scene) if plan is not None else None)
+        meta = {"env": scene.name, "scene_hash": scene.hash, "alpha": cfg.reset.alpha, "config": asdict(cfg)}
+        self.trainer = trainer = Trainer(self.env, self.eval_env, resets, cfg.agent, cfg.train, seed=cfg.seed, meta=meta)
+        trainer.checkpoint_path = self.run_dir / CHECKPOINTS / "last.pt"
+        if resume_path is not None:
+            trainer.load(resume_path)
+            print(f"leaper train: resumed from {resume_path} at {trainer.counters['episodes']} episodes", file=sys.stderr)
+        callbacks = [MetricsCSV(self.run_dir / "metrics.csv", trainer.history)]
+        if trainer.plan_sampler is not None:
+            callbacks.append(PlanStatesCSV(self.run_dir / "plan_states.csv",
+                                           trainer.counters["next_eval"] if resume_path is not None else None))
+        self.recording = _recording(cfg, self.run_dir, scene, trainer.history)
+        callbacks += [self.recording] if self.recording is not None else []
+        trainer.callbacks = callbacks
+
+    def interrupted(self, signum: int) -> None:
+        """Save checkpoints/last.pt after a stop signal and say how to continue."""
+        self.trainer.save(self.trainer.checkpoint_path)
+        if self.recording is not None:
+            self.recording.close()
+        print(f"leaper train: interrupted ({signal.Signals(signum).name}) at {self.trainer.counters['episodes']} episodes; "
+              f"saved {self.trainer.checkpoint_path}; continue with train.resume=true hydra.run.dir={self.resume_dir}",
+              file=sys.stderr)
+
+    resume_dir: Path | None = None  # the folder a resume names (a seeds=[...] run's parent folder), else run_dir
+
+    def finish(self) -> dict:
+        """Final checkpoints, the final evaluation (eval.json), policy.pt and policy.onnx; returns eval.json's content."""
+        from leaper.control.controllers import PolicyController
+        from leaper.evaluation import evaluate as evaluate_controller
+        from leaper.io import write_json_atomic
+        from leaper.learning.policy import export_onnx, write_policy_file
+
+        cfg, trainer, run_dir = self.cfg, self.trainer, self.run_dir
+        # Checkpoints before the final evaluation, whose draws would otherwise shift a resumed run's RNG.
+        final = trainer.save(run_dir / CHECKPOINTS / "final.pt")
+        trainer.save(trainer.checkpoint_path)
+        # The final evaluation is `leaper eval`'s: one evaluator, one eval.json schema. With the same seed
+        # and episodes, `leaper eval controller=policy checkpoint=<this run>` gives the same episodes.
+        result = evaluate_controller(self.eval_env, PolicyController(final), cfg.train.final_eval_episodes, cfg.train.final_eval_seed)
+        summary = {**result.to_json(), "checkpoint": str(final),
+                   "train_episodes": trainer.counters["episodes"], "env_steps": trainer.counters["env_steps"],
+                   "updates": trainer.counters["updates"], "train_wall_s": trainer.counters["wall_s"], "train_seed": cfg.seed,
+                   "alpha": cfg.reset.alpha, "plan": cfg.reset.plan, "plan_sampling": cfg.reset.plan_sampling}
+        summary["policy"] = str(write_policy_file(run_dir / "policy.pt", trainer.meta, trainer.agent.checkpoint_state()))
+        if cfg.train.export_onnx:
+            summary["onnx"] = str(export_onnx(trainer.policy(), run_dir / "policy.onnx"))
+        write_json_atomic(run_dir / "eval.json", summary)
+        if self.recording is not None:
+            self.recording.close()
+        self.env.close()
+        self.eval_env.close()
+        ci = f"[{result.ci90_low:.2f}, {result.ci90_high:.2f}]"
+        print(f"leaper train: {self.scene.name} alpha={cfg.reset.alpha:g} seed={cfg.seed}: final success {result.success_rate:.2f} "
+              f"(90% CI {ci}, {result.episodes} episodes) after {trainer.counters['episodes']} training episodes, "
+              f"{trainer.counters['wall_s']:.0f} s")
+        for name in ("metrics.csv", "plan_states.csv", "train.rrd", "eval.json", f"{CHECKPOINTS}/final.pt", "policy.pt",
+                     "policy.onnx", "plan.npz"):
+            if (run_dir / name).exists():
+                print(f"  {run_dir / name}")
+        return summary
+
+
+@contextmanager
+def stop_signals():
+    """Ctrl-C, and SIGTERM (`kill`, Slurm's preemption and time limit, a launcher shutting down) set
+    stop["signal"]: the training finishes its cycle, saves checkpoints/last.pt and exits with 128 + the signal's number."""
     stop = {"signal": None}
     previous = {s: signal.signal(s, lambda signum, _frame: stop.update(signal=signum)) for s in STOP_SIGNALS}
     try:
-        trainer.train(cfg.train.episodes, should_stop=lambda: stop["signal"] is not None)
+        yield stop
     finally:
         for s, handler in previous.items():
             signal.signal(s, handler)
-        if bar is not None:
-            bar.close()
+
+
+def train(cfg, run_dir: Path) -> dict:
+    """Run (or resume) one training job described by a `TrainCommand`; returns eval.json's content
+    (with seeds=[...], a summary of every seed's: see `train_seeds`)."""
+    torch.set_num_threads(cfg.train.torch_threads)
+    if cfg.seeds is not None:
+        return train_seeds(cfg, Path(run_dir))
+    job = SeedJob(cfg, run_dir)
+    job.resume_dir = job.run_dir
+    bar = ProgressBar(cfg.train.episodes, job.trainer.counters["episodes"]) if cfg.progress else None
+    job.trainer.callbacks += [bar] if bar is not None else []
+    with stop_signals() as stop:
+        try:
+            job.trainer.train(cfg.train.episodes, should_stop=lambda: stop["signal"] is not None)
+        finally:
+            if bar is not None:
+                bar.close()
     if stop["signal"] is not None:
-        trainer.save(trainer.checkpoint_path)
-        if recording is not None:
-            recording.close()
-        print(f"leaper train: interrupted ({signal.Signals(stop['signal']).name}) at {trainer.counters['episodes']} episodes; "
-              f"saved {trainer.checkpoint_path}; continue with train.resume=true hydra.run.dir={run_dir}", file=sys.stderr)
+        job.interrupted(stop["signal"])
         raise Interrupted(stop["signal"])
-    # Checkpoints before the final evaluation, whose draws would otherwise shift a resumed run's RNG.
-    final = trainer.save(run_dir / CHECKPOINTS / "final.pt")
-    trainer.save(trainer.checkpoint_path)
-    # The final evaluation is `leaper eval`'s: one evaluator, one eval.json schema. With the same seed
-    # and episodes, `leaper eval controller=policy checkpoint=<this run>` gives the same episodes.
-    from leaper.control.controllers import PolicyController
-    from leaper.evaluation import evaluate as evaluate_controller
-    from leaper.learning.policy import write_policy_file
+    return job.finish()
 
-    result = evaluate_controller(eval_env, PolicyController(final), cfg.train.final_eval_episodes, cfg.train.final_eval_seed)
-    low, high = result.ci90_low, result.ci90_high
-    summary = {**result.to_json(), "checkpoint": str(final),
-               "train_episodes": trainer.counters["episodes"], "env_steps": trainer.counters["env_steps"],
-               "updates": trainer.counters["updates"], "train_wall_s": trainer.counters["wall_s"], "train_seed": cfg.seed,
-               "alpha": cfg.reset.alpha, "plan": cfg.reset.plan, "plan_sampling": cfg.reset.plan_sampling}
 
-    summary["policy"] = str(write_policy_file(run_dir / "policy.pt", trainer.meta, trainer.agent.checkpoint_state()))
-    if cfg.train.export_onnx:
-        summary["onnx"] = str(export_onnx(trainer.policy(), run_dir / "policy.onnx"))
-    from leaper.io import write_json_atomic
+def train_seeds(cfg, run_dir: Path) -> dict:
+    """seeds=[...]: one `SeedJob` per seed in run_dir/seed_<k>/ (a complete run folder of its own, with
+    the config `seed=<k>` would have: `leaper report` reads them as separate runs), trained side by side
+    by `seeds.SeedBatch`. Returns {"seeds": {k: that seed's eval.json content}}."""
+    from leaper.cli.common import RunStatus
+    from leaper.learning.seeds import GlobalRNG, SeedBatch
 
-    write_json_atomic(run_dir / "eval.json", summary)
-    if recording is not None:
-        recording.close()
-    env.close()
-    eval_env.close()
-    ci = f"[{low:.2f}, {high:.2f}]"
-    print(f"leaper train: {scene.name} alpha={cfg.reset.alpha:g} seed={cfg.seed}: final success {result.success_rate:.2f} "
-          f"(90% CI {ci}, {result.episodes} episodes) after {trainer.counters['episodes']} training episodes, "
-          f"{trainer.counters['wall_s']:.0f} s")
-    for name in ("metrics.csv", "plan_states.csv", "train.rrd", "eval.json", f"{CHECKPOINTS}/final.pt", "policy.pt", "policy.onnx", "plan.npz"):
-        if (run_dir / name).exists():
-            print(f"  {run_dir / name}")
-    return summary
+    jobs, rngs, statuses = [], [], []
+    try:
+        for seed in cfg.seeds:
+            sub = run_dir / f"seed_{seed}"
+            _seed_hydra_files(run_dir, sub, seed)
+            statuses.append(RunStatus(sub, "train"))
+            job = SeedJob(replace(cfg, seed=seed, seeds=None), sub)
+            job.resume_dir = run_dir
+            jobs.append(job)
+            rngs.append(GlobalRNG())  # the global generators as this seed's own process would have them now
+        batch = SeedBatch([j.trainer for j in jobs], rngs, update=cfg.train.seed_update, workers=cfg.train.torch_threads)
+        bar = ProgressBar(cfg.train.episodes, jobs[0].trainer.counters["episodes"]) if cfg.progress else None
+        jobs[0].trainer.callbacks += [bar] if bar is not None else []
+        with stop_signals() as stop:
+            try:
+                batch.train(cfg.train.episodes, should_stop=lambda: stop["signal"] is not None)
+            finally:
+                if bar is not None:
+                    bar.close()
+        if stop["signal"] is not None:
+            for k, job in enumerate(jobs):
+                batch.within(k, job.interrupted, stop["signal"])
+                statuses[k].finish("interrupted")
+            raise Interrupted(stop["signal"])
+        summaries = {}
+        for k, job in enumerate(jobs):
+            summaries[job.cfg.seed] = batch.within(k, job.finish)
+            statuses[k].finish("completed")
+    except BaseException as exc:
+        for status in statuses:
+            if status.info["status"] == "running":
+                status.finish("failed", error=f"{type(exc).__name__}: {exc}")
+        raise
+    return {"seeds": summaries}
+
+
+def _seed_hydra_files(run_dir: Path, sub: Path, seed: int) -> None:
+    """sub/.hydra/{config,overrides}.yaml, and of each resume sub/.hydra/resume-<k>/: the parent's, as
+    `seed=<seed>` alone would have made them (what `leaper report` reads and prints as the command
+    line, and what a resume of the seed folder alone starts from); folders already written are kept."""
+    from omegaconf import OmegaConf
+
+    from leaper.cli.resume import _resumes
+
+    parent = run_dir / ".hydra"
+    for folder in [parent, *(p for _, p in _resumes(run_dir))]:
+        target = sub / folder.relative_to(run_dir)
+        if (target / "config.yaml").is_file() or not (folder / "config.yaml").is_file():
+            continue
+        target.mkdir(parents=True, exist_ok=True)
+        config = OmegaConf.load(folder / "config.yaml")
+        config.seed, config.seeds = seed, None
+        overrides = list(OmegaConf.load(folder / "overrides.yaml")) if (folder / "overrides.yaml").is_file() else []
+        overrides = [o for o in overrides if o.split("=", 1)[0] not in ("seed", "seeds")]
+        overrides += [f"seed={seed}"] if folder == parent else []
+        with atomic_path(target / "overrides.yaml") as tmp:
+            OmegaConf.save(OmegaConf.create(overrides), tmp)
+        with atomic_path(target / "config.yaml") as tmp:
+            OmegaConf.save(config, tmp)
 
 
 def _resume_path(cfg, run_dir: Path) -> Path | None:

@@ -52,12 +52,31 @@ class TrainCommand:
     agent: AgentConfig = field(default_factory=AgentConfig)
     train: TrainConfig = field(default_factory=TrainConfig)
     seed: int = 0  # seeds torch, numpy, the envs and the planner
+    # Several seeds in one process (leaper/learning/seeds.py): seeds=[0,1,2,3] trains the runs seed=0 ... seed=3
+    # would, side by side, one run folder per seed (<run>/seed_<k>/); `seed` is then not used.
+    seeds: list[int] | None = None
     cache_dir: str = "outputs/plan_cache"  # plan cache (shared with leaper plan)
     serve: bool = False  # serve train.rrd live (gRPC) so a Rerun viewer can attach while training
     progress: bool = True  # progress bar with episodes, success rate and steps/s
 
     def validate(self) -> "TrainCommand":
         check_seed("seed", self.seed)
+        if self.seeds is not None:
+            if not self.seeds:
+                raise ConfigError("seeds=[]: give the seeds to train, e.g. seeds=[0,1,2], or leave seeds out for one seed")
+            for s in self.seeds:
+                check_seed("seeds", s)
+            if len(set(self.seeds)) != len(self.seeds):
+                raise ConfigError(f"seeds={list(self.seeds)}: a seed appears twice; each seed is one run")
+            if self.train.resume_from:
+                raise ConfigError("train.resume_from with seeds=[...]: resume the whole run with train.resume=true "
+                                  "hydra.run.dir=<its folder> (each seed continues from its own seed_<k>/checkpoints/last.pt)")
+            if self.train.seed_update in ("stacked", "threads") and (self.agent.update != "fused" or self.agent.compile):
+                raise ConfigError(f"train.seed_update={self.train.seed_update} needs agent.update=fused and "
+                                  "agent.compile=false (or train.seed_update=sequential)")
+            if self.serve:
+                raise ConfigError("serve=true with seeds=[...]: live serving streams one run; each seed writes "
+                                  "its own seed_<k>/train.rrd to open afterwards")
         for key in ("uniform", "optimal"):  # ResetConfig serves the CartPole study too, where these are defined
             if getattr(self.reset, key) > 0:
                 raise ConfigError(f"reset.{key}={getattr(self.reset, key):g}: {key} resets exist only in the CartPole study "

@@ -1,8 +1,8 @@
 """Finding runs by what they saved, not by folder names.
 
-A run folder is any folder with Hydra's `.hydra/config.yaml`; `run.json` (written by every
-command) says which command made it and whether it completed. Each run is classified from its
-saved config: a `train` run's method is HER (reset.alpha = 0) or "<contact> LeaPER" (the contact
+A run folder is any folder with Hydra's `.hydra/config.yaml` (but for the folder of a `seeds=[...]`
+train run, whose seed_<k>/ folders are the runs); `run.json` (written by every command) says which
+command made it and whether it completed. Each run is classified from its saved config: a `train` run's method is HER (reset.alpha = 0) or "<contact> LeaPER" (the contact
 model of the plan it reset from, read from the plan's metadata when the plan was given by path).
 Train runs of one env whose settings differ in anything but seeds, budgets, evaluation protocol
 and bookkeeping (`INERT_KEYS`) get those settings in their method's name, e.g.
@@ -36,11 +36,11 @@ CONTACT_LABEL = {"quasistatic": "QS", "weld": "Weld", "dynamic": "Dynamic"}
 # evaluation protocol). env.name groups runs already and the contact model is in the method's name.
 # HER runs ignore reset.* and planner.*, runs given reset.plan ignore planner.*, and a key missing
 # from a run's config (an older run) is ignored.
-# agent.update, agent.compile and train.device choose how the same updates are computed (tested equal), not what they are.
-INERT_KEYS = {"seed", "progress", "serve", "cache_dir", "env.name", "env.physics.threads", "planner.time_limit",
+# agent.update, agent.compile, train.device and train.seed_update choose how the same updates are computed (tested equal), not what they are.
+INERT_KEYS = {"seed", "seeds", "progress", "serve", "cache_dir", "env.name", "env.physics.threads", "planner.time_limit",
               "planner.progress_period", "planner.contact", "agent.update", "agent.compile"} | {f"train.{k}" for k in (
                   "episodes", "eval_every", "eval_episodes", "eval_num_envs", "final_eval_episodes", "checkpoint_every",
-                  "record_rollouts", "torch_threads", "resume", "auto_resume", "resume_from", "export_onnx", "device")}
+                  "record_rollouts", "torch_threads", "resume", "auto_resume", "resume_from", "export_onnx", "device", "seed_update")}
 
 
 def method_label(base: str, variant: str) -> str:
@@ -214,6 +214,8 @@ def find_runs(paths: list[str | Path]) -> list[Run]:
         for cfg in sorted(p.rglob(".hydra/config.yaml")) if p.is_dir() else []:
             folder = cfg.parent.parent.resolve()
             found.setdefault(folder, load_run(folder))
+    # A `seeds=[...]` train run's folder holds its seeds' run folders (seed_<k>/), found above; it is not a run itself.
+    found = {f: r for f, r in found.items() if not (r.command == "train" and r.config.get("seeds"))}
     runs = sorted(found.values(), key=lambda r: natural_key(str(r.path)))
     label_variants(runs)
     return runs

@@ -106,24 +106,34 @@ class Agent(nn.Module):
             for _ in range(n):
                 out = self.update(buffer.sample().to(self.device))
             return out
+        return self.fused(*self.cycle_inputs(buffer, n), n)
+
+    def cycle_inputs(self, buffer, n: int) -> tuple[torch.Tensor, ...]:
+        """The fused update's inputs for the cycle's n steps: one HER sample of n batches, normalised
+        (what `update_cycle` feeds `FusedHERDDPGUpdate`; `seeds.SeedBatch` stacks several agents' of them)."""
         with warnings.catch_warnings():  # the buffer's own batch_size is one batch: "the sample's prevails", as meant
             warnings.filterwarnings("ignore", "Got conflicting batch_sizes", UserWarning)
             batches = buffer.sample(n * self.cfg.batch_size)
-        return self.update_fused(batches, n, interleaved=True)
+        return self.fused_inputs(batches, n, interleaved=True)
 
     @torch.no_grad()
-    def update_fused(self, batches: TensorDictBase, n: int, interleaved: bool = False) -> dict[str, torch.Tensor]:
-        """n gradient steps of `FusedHERDDPGUpdate` on n batches stacked batch after batch, or on one
-        sample of n * B whose rows `interleave` deals into the n batches."""
+    def fused_inputs(self, batches: TensorDictBase, n: int, interleaved: bool = False) -> tuple[torch.Tensor, ...]:
+        """(o_n, g_n, action, reward, not_terminated, next_o_n, next_g_n) of n batches stacked batch
+        after batch, or of one sample of n * B whose rows `interleave` deals into the n batches."""
         def get(key, norm=None):
             x = batches.get(key).to(self.device, non_blocking=True)
             x = interleave(x, n) if interleaved else x
             return norm(x) if norm is not None else x
 
         not_terminated = (~get(("next", "terminated"))).float()
-        return self.fused(get("observation", self.o_norm), get("desired_goal", self.g_norm), get("action").float(),
-                          get(("next", "reward")).float(), not_terminated, get(("next", "observation"), self.o_norm),
-                          get(("next", "desired_goal"), self.g_norm), n)
+        return (get("observation", self.o_norm), get("desired_goal", self.g_norm), get("action").float(),
+                get(("next", "reward")).float(), not_terminated, get(("next", "observation"), self.o_norm),
+                get(("next", "desired_goal"), self.g_norm))
+
+    @torch.no_grad()
+    def update_fused(self, batches: TensorDictBase, n: int, interleaved: bool = False) -> dict[str, torch.Tensor]:
+        """n gradient steps of `FusedHERDDPGUpdate` on `fused_inputs(batches, n, interleaved)`."""
+        return self.fused(*self.fused_inputs(batches, n, interleaved), n)
 
     def update(self, batch: TensorDictBase) -> dict[str, float]:
         """One gradient step of actor and critic on a (relabelled) batch: HERDDPGLoss and autograd."""

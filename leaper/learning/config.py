@@ -112,6 +112,10 @@ class TrainConfig:
     record_rollouts: int = 3  # evaluation rollouts drawn top-down in train.rrd at every evaluation
     torch_threads: int = 2  # torch intra-op threads (2 = both cores of a CI-like machine; 1 when runs share a machine)
     device: str = "cpu"  # where the networks update: cpu | cuda (| cuda:N); envs, replay buffer and evaluation stay on the host
+    # With seeds=[...], how the seeds' gradient steps run (leaper/learning/seeds.py): auto (stacked on CUDA, threads on a
+    # CPU) | stacked (one vmapped update of all seeds) | threads (each seed's own update, torch_threads at a time, overlapping
+    # the next seed's collection) | sequential (in turn). The same numbers, float rounding aside.
+    seed_update: str = "auto"
     resume: bool = False  # continue the run in this run folder (hydra.run.dir=<it>) from checkpoints/last.pt
     resume_from: str | None = None  # or continue from this checkpoint file / run folder (its final or last checkpoint)
     # A job that finds checkpoints/last.pt in its own run folder (a preempted Slurm job requeued by submitit, a
@@ -126,6 +130,8 @@ class TrainConfig:
                 raise ConfigError(f"train.{key}={getattr(self, key)}: must be a positive integer")
         if self.device.split(":")[0] not in ("cpu", "cuda"):
             raise ConfigError(f"train.device={self.device}: must be cpu or cuda (or cuda:N)")
+        if self.seed_update not in ("auto", "stacked", "threads", "sequential"):
+            raise ConfigError(f"train.seed_update={self.seed_update}: must be auto, stacked, threads or sequential")
         if self.record_rollouts < 0:
             raise ConfigError(f"train.record_rollouts={self.record_rollouts}: must be >= 0")
         return self

@@ -242,6 +242,12 @@ class FusedHERDDPGUpdate:
         a2 = mlp_forward(next_og, t_actor)[0].tanh_()
         return mlp_forward(torch.cat([next_og, a2], 1), t_critic)[0]
 
+    @torch.no_grad()
+    def bellman_targets(self, reward, not_terminated, next_o_n, next_g_n) -> torch.Tensor:
+        """TD0Estimator's r + gamma * (1 - terminated) * Q'(s', pi'(s')), then HERDDPGLoss's clip: [N, 1]."""
+        gamma = torch.tensor(self.gamma, dtype=reward.dtype, device=reward.device)  # TorchRL keeps gamma as a tensor
+        return clip_target(reward + gamma * not_terminated * self.targets(torch.cat([next_o_n, next_g_n], 1)), self.gamma)
+
     def _adam_plan(self) -> list[tuple[dict, list[list[torch.Tensor]]]] | None:
         """The two Adams' steps as direct `torch._fused_adam_` calls, one per set of equal
         hyperparameters (one call for actor and critic when their learning rates agree): the same
@@ -282,9 +288,7 @@ class FusedHERDDPGUpdate:
         actor = linears(loss.actor_network_params, self.actor_net)
         critic = linears(loss.value_network_params, self.critic_net)
         g_actor, g_critic = self._grad_buffers(actor), self._grad_buffers(critic)
-        gamma = torch.tensor(self.gamma, dtype=reward.dtype, device=reward.device)  # TorchRL keeps gamma as a tensor
-        # TD0Estimator: r + gamma * (1 - terminated) * Q'(s', pi'(s')), then HERDDPGLoss's clip.
-        y = clip_target(reward + gamma * not_terminated * self.targets(torch.cat([next_o_n, next_g_n], 1)), self.gamma)
+        y = self.bellman_targets(reward, not_terminated, next_o_n, next_g_n)
         og = torch.cat([o_n, g_n], 1)
         if self.compiled is not None:
             return self._compiled_steps(og, action, y, actor, critic, n)

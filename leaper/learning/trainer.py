@@ -84,34 +84,51 @@ class Trainer:
     # --- the loop ---------------------------------------------------------------------------
     def train(self, episodes: int | None = None, should_stop=lambda: False) -> list[dict]:
         episodes = self.cfg.episodes if episodes is None else episodes
-        t0 = time.perf_counter() - self.counters["wall_s"]
-        c = self.counters
-        while True:
-            if c["episodes"] >= c["next_eval"]:  # evaluation point (also at 0 and at the end)
-                c["wall_s"] = time.perf_counter() - t0
-                self._evaluate_and_log()
-                c["next_eval"] += self.cfg.eval_every
-            if c["episodes"] >= episodes or should_stop():
-                break
-            t1 = time.perf_counter()
-            rollout = next(self._batches)  # one episode per env, from the reset distribution
-            transitions = episode_boundaries(rollout)
-            self.buffer.extend(transitions)
-            self.agent.update_normalisers(transitions)
-            t2 = time.perf_counter()
+        self.start_clock()
+        while self.begin_cycle(episodes, should_stop):
+            rollout = self.collect()
+            t = time.perf_counter()
             out = self.agent.update_cycle(self.buffer, self.cfg.updates_per_cycle)  # agent.update: fused | torchrl
             self.agent.update_targets()
-            c["collect_s"] += t2 - t1
-            c["update_s"] += time.perf_counter() - t2
-            self._count(rollout, out)
-            c["wall_s"] = time.perf_counter() - t0
-            for cb in self.callbacks:
-                getattr(cb, "on_cycle", lambda t: None)(self)
-            if c["episodes"] >= c["next_checkpoint"]:
-                c["next_checkpoint"] += self.cfg.checkpoint_every
-                if self.checkpoint_path is not None:
-                    self.save(self.checkpoint_path)
+            self.end_cycle(rollout, out, time.perf_counter() - t)
         return self.history
+
+    # The loop's steps, for `seeds.SeedBatch`, which runs several trainers' cycles with one stacked update.
+    def start_clock(self) -> None:
+        """wall_s counts on from the checkpoint's value (a resumed run's clock continues)."""
+        self._t0 = time.perf_counter() - self.counters["wall_s"]
+
+    def begin_cycle(self, episodes: int, should_stop=lambda: False) -> bool:
+        """Evaluate if one is due (also at 0 and at the end); False when the run is over."""
+        c = self.counters
+        if c["episodes"] >= c["next_eval"]:
+            c["wall_s"] = time.perf_counter() - self._t0
+            self._evaluate_and_log()
+            c["next_eval"] += self.cfg.eval_every
+        return not (c["episodes"] >= episodes or should_stop())
+
+    def collect(self):
+        """One episode per env from the reset distribution, into the HER buffer and the normalisers."""
+        t = time.perf_counter()
+        rollout = next(self._batches)
+        transitions = episode_boundaries(rollout)
+        self.buffer.extend(transitions)
+        self.agent.update_normalisers(transitions)
+        self.counters["collect_s"] += time.perf_counter() - t
+        return rollout
+
+    def end_cycle(self, rollout, out: dict, update_s: float) -> None:
+        """Count the cycle (update_s: the wall time of its gradient steps and polyak step), callbacks, checkpoint."""
+        c = self.counters
+        c["update_s"] += update_s
+        self._count(rollout, out)
+        c["wall_s"] = time.perf_counter() - self._t0
+        for cb in self.callbacks:
+            getattr(cb, "on_cycle", lambda t: None)(self)
+        if c["episodes"] >= c["next_checkpoint"]:
+            c["next_checkpoint"] += self.cfg.checkpoint_every
+            if self.checkpoint_path is not None:
+                self.save(self.checkpoint_path)
 
     def _count(self, rollout, out) -> None:
         c = self.counters
