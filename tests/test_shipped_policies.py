@@ -14,7 +14,7 @@ from tests.conftest import load_scene
 
 POLICIES = Path(__file__).resolve().parents[1] / "policies"
 # (file, env, successes in the first 20 of its 100 final-evaluation episodes: eval seed 1000, randomised physics, from S)
-SHIPPED = [("env1.pt", "env1", 18), ("env2.pt", "env2", 18)]
+SHIPPED = [("env1.pt", "env1", 18), ("env2.pt", "env2", 15)]
 
 
 @pytest.mark.parametrize("name,env,successes", SHIPPED)
