@@ -31,7 +31,7 @@ def _overrides(argv: list[str]):
         return None  # the normal validation reports the syntax error
 
 
-def _resumes(run: Path) -> list[tuple[int, Path]]:
+def resume_folders(run: Path) -> list[tuple[int, Path]]:
     """The run's earlier resumes, `.hydra/resume-<k>/`, in order."""
     found = [(p.name.split("-", 1)[1], p) for p in (run / ".hydra").glob("resume-*")]
     return sorted((int(k), p) for k, p in found if k.isdigit())
@@ -39,7 +39,7 @@ def _resumes(run: Path) -> list[tuple[int, Path]]:
 
 def saved_config(run: Path) -> Path:
     """The config the run last ran with: its latest resume's, else the original `.hydra/config.yaml`."""
-    latest = [p / "config.yaml" for _, p in _resumes(run) if (p / "config.yaml").is_file()]
+    latest = [p / "config.yaml" for _, p in resume_folders(run) if (p / "config.yaml").is_file()]
     return latest[-1] if latest else run / ".hydra" / "config.yaml"
 
 
@@ -82,7 +82,7 @@ def resume_argv(argv: list[str]) -> list[str]:
     folder = Path(tempfile.mkdtemp(prefix="leaper-resume-"))
     atexit.register(shutil.rmtree, folder, ignore_errors=True)
     shutil.copyfile(config, folder / f"{RESUMED_CONFIG}.yaml")
-    k = 1 + max((k for k, _ in _resumes(run)), default=0)
+    k = 1 + max((k for k, _ in resume_folders(run)), default=0)
     new = ["--config-dir", str(folder), "--config-name", RESUMED_CONFIG, f"hydra.run.dir={run}",
            f"hydra.output_subdir=.hydra/resume-{k}", "hydra.job.name=train", *kept]
     report_changes(run, config, new)

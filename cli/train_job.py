@@ -8,6 +8,7 @@ and settings: train_episodes, env_steps, updates, train_wall_s, train_seed, alph
 (the policy with its normalisers), `plan.npz` (the plan whose states were used for resets),
 `plan_states.csv` (with alpha > 0: every plan state's success estimate, draw probability and
 episodes started there, at every evaluation; the frontier curriculum's view of the plan).
+With seeds=[...], each seed's run folder is `seed_<k>/` inside the job's (`train_seeds`).
 """
 
 from __future__ import annotations
@@ -118,12 +119,14 @@ class ProgressBar:
 class SeedJob:
     """One seed's training in its run folder: the trainer with its callbacks (resumed if asked), then its artifacts."""
 
-    def __init__(self, cfg, run_dir: Path):
+    def __init__(self, cfg, run_dir: Path, resume_dir: Path | None = None):
+        """resume_dir: the folder a resume names (a seeds=[...] run's parent folder); default run_dir."""
         from leaper.envs.rearrangement import RearrangementEnv
         from leaper.learning.reset import ResetDistribution
         from leaper.learning.trainer import Trainer
 
         self.cfg, self.run_dir = cfg, Path(run_dir)
+        self.resume_dir = Path(resume_dir) if resume_dir is not None else self.run_dir
         self.scene = scene = Scene.from_config(cfg.env)
         resume_path = _resume_path(cfg, self.run_dir)
         plan = None
@@ -159,8 +162,6 @@ class SeedJob:
         print(f"leaper train: interrupted ({signal.Signals(signum).name}) at {self.trainer.counters['episodes']} episodes; "
               f"saved {self.trainer.checkpoint_path}; continue with train.resume=true hydra.run.dir={self.resume_dir}",
               file=sys.stderr)
-
-    resume_dir: Path | None = None  # the folder a resume names (a seeds=[...] run's parent folder), else run_dir
 
     def finish(self) -> dict:
         """Final checkpoints, the final evaluation (eval.json), policy.pt and policy.onnx; returns eval.json's content."""
@@ -219,7 +220,6 @@ def train(cfg, run_dir: Path) -> dict:
     if cfg.seeds is not None:
         return train_seeds(cfg, Path(run_dir))
     job = SeedJob(cfg, run_dir)
-    job.resume_dir = job.run_dir
     bar = ProgressBar(cfg.train.episodes, job.trainer.counters["episodes"]) if cfg.progress else None
     job.trainer.callbacks += [bar] if bar is not None else []
     with stop_signals() as stop:
@@ -247,8 +247,7 @@ def train_seeds(cfg, run_dir: Path) -> dict:
             sub = run_dir / f"seed_{seed}"
             _seed_hydra_files(run_dir, sub, seed)
             statuses.append(RunStatus(sub, "train"))
-            job = SeedJob(replace(cfg, seed=seed, seeds=None), sub)
-            job.resume_dir = run_dir
+            job = SeedJob(replace(cfg, seed=seed, seeds=None), sub, resume_dir=run_dir)
             jobs.append(job)
             rngs.append(GlobalRNG())  # the global generators as this seed's own process would have them now
         batch = SeedBatch([j.trainer for j in jobs], rngs, update=cfg.train.seed_update, workers=cfg.train.torch_threads)
@@ -283,10 +282,10 @@ def _seed_hydra_files(run_dir: Path, sub: Path, seed: int) -> None:
     line, and what a resume of the seed folder alone starts from); folders already written are kept."""
     from omegaconf import OmegaConf
 
-    from leaper.cli.resume import _resumes
+    from leaper.cli.resume import resume_folders
 
     parent = run_dir / ".hydra"
-    for folder in [parent, *(p for _, p in _resumes(run_dir))]:
+    for folder in [parent, *(p for _, p in resume_folders(run_dir))]:
         target = sub / folder.relative_to(run_dir)
         if (target / "config.yaml").is_file() or not (folder / "config.yaml").is_file():
             continue
