@@ -64,8 +64,8 @@ class TrainCommand:
         if self.seeds is not None:
             if not self.seeds:
                 raise ConfigError("seeds=[]: give the seeds to train, e.g. seeds=[0,1,2], or leave seeds out for one seed")
-            for s in self.seeds:
-                check_seed("seeds", s)
+            if min(self.seeds) < 0:  # as check_seed, for the list
+                raise ConfigError(f"seeds={list(self.seeds)}: seeds must be integers >= 0, e.g. seeds=[0,1,2]")
             if len(set(self.seeds)) != len(self.seeds):
                 raise ConfigError(f"seeds={list(self.seeds)}: a seed appears twice; each seed is one run")
             if self.train.resume_from:

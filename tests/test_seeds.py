@@ -156,7 +156,7 @@ def test_seeds_in_one_process_equal_separate_runs_and_resume(tmp_path):
     (["seed=[0,1]"], "several seeds in one process: seeds=[0,1,...]"),
     (["seeds=[0,0]"], "a seed appears twice"),
     (["seeds=[]"], "give the seeds to train"),
-    (["seeds=[0,-1]"], "seeds=-1: seeds must be integers >= 0"),
+    (["seeds=[0,-1]"], "seeds=[0, -1]: seeds must be integers >= 0"),
     (["seeds=[0,1]", "train.resume_from=x.pt"], "resume the whole run with train.resume=true"),
     (["seeds=[0,1]", "agent.update=torchrl", "train.seed_update=stacked"], "train.seed_update=stacked needs agent.update=fused"),
 ])

@@ -2,8 +2,9 @@
 
 A run folder is any folder with Hydra's `.hydra/config.yaml` (but for the folder of a `seeds=[...]`
 train run, whose seed_<k>/ folders are the runs); `run.json` (written by every command) says which
-command made it and whether it completed. Each run is classified from its saved config: a `train` run's method is HER (reset.alpha = 0) or "<contact> LeaPER" (the contact
-model of the plan it reset from, read from the plan's metadata when the plan was given by path).
+command made it and whether it completed. Each run is classified from its saved config: a `train`
+run's method is HER (reset.alpha = 0) or "<contact> LeaPER" (the contact model of the plan it
+reset from, read from the plan's metadata when the plan was given by path).
 Train runs of one env whose settings differ in anything but seeds, budgets, evaluation protocol
 and bookkeeping (`INERT_KEYS`) get those settings in their method's name, e.g.
 "QS LeaPER [agent.action_l2=0.05]": a report never averages runs of different settings together.
