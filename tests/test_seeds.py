@@ -3,9 +3,10 @@
 - The stacked update of K agents equals K separate fused updates on the same batches (parameters,
   Adam moments and step counts, loss outputs), from fresh optimisers and from ones with state.
 - `GlobalRNG` gives each seed the global draws its own process would make.
-- End to end through the installed CLI, for each train.seed_update: `leaper train seeds=[0,1]` writes one complete run folder per
-  seed whose metrics and final evaluation match a separate `leaper train seed=1`, and `leaper report`
-  reads the seed folders as separate runs (the parent folder is not a run of its own).
+- End to end through the installed CLI, for each train.seed_update: `leaper train seeds=[0,1]` writes
+  one complete run folder per seed whose metrics and final evaluation match a separate
+  `leaper train seed=1`; `leaper report` reads the seed folders as separate runs (the parent folder
+  is not a run of its own); a resumed seeds run equals an uninterrupted one (metrics.csv, wall time aside).
 """
 
 from __future__ import annotations
@@ -142,11 +143,19 @@ def test_seeds_in_one_process_equal_separate_runs_and_resume(tmp_path):
     assert sorted(r.path.name for r in runs) == ["seed_0", "seed_1"] and all(r.ok for r in runs)
     assert runs[1].command_line.endswith("seed=1") and "seeds" not in runs[1].command_line
 
-    # the whole run resumes from its folder: every seed continues from its own checkpoint
+    # the whole run resumes from its folder: every seed continues from its own checkpoint, to exactly
+    # what an uninterrupted run of the same seeds gives (each seed's generators come back with it)
     r = leaper(["train", "train.resume=true", f"hydra.run.dir={both}", "train.episodes=6"], tmp_path)
     assert r.returncode == 0, r.stderr
+    whole = tmp_path / "whole"
+    r = leaper(["train", "reset=her", *TINY, "train.episodes=6", "seeds=[0,1]", "train.seed_update=sequential",
+                f"hydra.run.dir={whole}"], tmp_path)
+    assert r.returncode == 0, r.stderr
     for s in (0, 1):
-        assert [row["episodes"] for row in _rows(both / f"seed_{s}" / "metrics.csv")] == ["0", "2", "4", "6"]
+        resumed, uninterrupted = (_rows(d / f"seed_{s}" / "metrics.csv") for d in (both, whole))
+        assert [row["episodes"] for row in resumed] == ["0", "2", "4", "6"]
+        strip = lambda rows: [{k: v for k, v in row.items() if k != "wall_s"} for row in rows]  # noqa: E731
+        assert strip(resumed) == strip(uninterrupted)
         assert json.loads((both / f"seed_{s}" / "eval.json").read_text())["train_episodes"] == 6
     (run,) = [r for r in find_runs([both]) if r.path.name == "seed_1"]
     assert run.command_line.endswith("seed=1; then leaper train train.resume=true train.episodes=6")
