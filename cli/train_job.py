@@ -220,18 +220,25 @@ def train(cfg, run_dir: Path) -> dict:
     if cfg.seeds is not None:
         return train_seeds(cfg, Path(run_dir))
     job = SeedJob(cfg, run_dir)
-    bar = ProgressBar(cfg.train.episodes, job.trainer.counters["episodes"]) if cfg.progress else None
-    job.trainer.callbacks += [bar] if bar is not None else []
+    signum = _train_until_done_or_stopped(cfg, job.trainer, job.trainer.train)
+    if signum is not None:
+        job.interrupted(signum)
+        raise Interrupted(signum)
+    return job.finish()
+
+
+def _train_until_done_or_stopped(cfg, shown, train_fn) -> int | None:
+    """train_fn(episodes, should_stop) under `stop_signals`, with a progress bar on the trainer `shown`
+    (cfg.progress); returns the stop signal's number, None when training ran to its end."""
+    bar = ProgressBar(cfg.train.episodes, shown.counters["episodes"]) if cfg.progress else None
+    shown.callbacks += [bar] if bar is not None else []
     with stop_signals() as stop:
         try:
-            job.trainer.train(cfg.train.episodes, should_stop=lambda: stop["signal"] is not None)
+            train_fn(cfg.train.episodes, should_stop=lambda: stop["signal"] is not None)
         finally:
             if bar is not None:
                 bar.close()
-    if stop["signal"] is not None:
-        job.interrupted(stop["signal"])
-        raise Interrupted(stop["signal"])
-    return job.finish()
+    return stop["signal"]
 
 
 def train_seeds(cfg, run_dir: Path) -> dict:
@@ -251,19 +258,12 @@ def train_seeds(cfg, run_dir: Path) -> dict:
             jobs.append(job)
             rngs.append(GlobalRNG())  # the global generators as this seed's own process would have them now
         batch = SeedBatch([j.trainer for j in jobs], rngs, update=cfg.train.seed_update, workers=cfg.train.torch_threads)
-        bar = ProgressBar(cfg.train.episodes, jobs[0].trainer.counters["episodes"]) if cfg.progress else None
-        jobs[0].trainer.callbacks += [bar] if bar is not None else []
-        with stop_signals() as stop:
-            try:
-                batch.train(cfg.train.episodes, should_stop=lambda: stop["signal"] is not None)
-            finally:
-                if bar is not None:
-                    bar.close()
-        if stop["signal"] is not None:
+        signum = _train_until_done_or_stopped(cfg, jobs[0].trainer, batch.train)  # the bar follows the first seed
+        if signum is not None:
             for k, job in enumerate(jobs):
-                batch.within(k, job.interrupted, stop["signal"])
+                batch.within(k, job.interrupted, signum)
                 statuses[k].finish("interrupted")
-            raise Interrupted(stop["signal"])
+            raise Interrupted(signum)
         summaries = {}
         for k, job in enumerate(jobs):
             summaries[job.cfg.seed] = batch.within(k, job.finish)

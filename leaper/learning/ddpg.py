@@ -201,6 +201,28 @@ def fused_step_grads(og: torch.Tensor, action: torch.Tensor, y: torch.Tensor, ac
     return g_actor[::-1], g_critic[::-1], q, pi, err
 
 
+def step_outputs(q: torch.Tensor, pi: torch.Tensor, err: torch.Tensor, y: torch.Tensor, action_l2: float) -> dict[str, torch.Tensor]:
+    """HERDDPGLoss's outputs of one fused step, before it changes the weights: q [2B, 1] the critic on
+    [data actions; policy actions], pi [B, da] the policy actions, err [B, 1] the TD errors, y [B, 1] the targets."""
+    B = err.shape[0]
+    l2 = action_l2 * pi.pow(2).mean()
+    return {"loss_value": err.pow(2).mean(), "loss_actor": -q[B:].mean() + l2, "pred_value": q[:B].mean(),
+            "target_value": y.mean(), "action_l2": l2}
+
+
+ADAM_HYPERPARAMETERS = ("lr", "beta1", "beta2", "eps", "weight_decay")  # `torch._fused_adam_`'s keyword arguments
+
+
+def fused_adam_hyperparameters(opt: torch.optim.Optimizer, group: dict) -> tuple | None:
+    """`ADAM_HYPERPARAMETERS` of a param group that a direct `torch._fused_adam_` call steps exactly as
+    `Adam(fused=True).step()` does; None for settings it does not cover (amsgrad, maximize, AdamW, tensor lr)."""
+    if not (isinstance(opt, torch.optim.Adam) and group.get("fused") and not group["amsgrad"]
+            and not group["maximize"] and not group.get("decoupled_weight_decay", False)
+            and not isinstance(group["lr"], torch.Tensor)):
+        return None
+    return (group["lr"], *group["betas"], group["eps"], group["weight_decay"])
+
+
 class FusedHERDDPGUpdate:
     """A cycle of HERDDPGLoss updates with the agent's optimisers, without autograd (see module doc).
 
@@ -258,11 +280,9 @@ class FusedHERDDPGUpdate:
         plan: dict[tuple, list[list[torch.Tensor]]] = {}
         for opt in (self.actor_opt, self.critic_opt):
             for group in opt.param_groups:
-                if not (isinstance(opt, torch.optim.Adam) and group.get("fused") and not group["amsgrad"]
-                        and not group["maximize"] and not group.get("decoupled_weight_decay", False)
-                        and not isinstance(group["lr"], torch.Tensor)):
+                key = fused_adam_hyperparameters(opt, group)
+                if key is None:
                     return None
-                key = (group["lr"], *group["betas"], group["eps"], group["weight_decay"])
                 lists = plan.setdefault(key, [[], [], [], [], []])
                 for p in group["params"]:
                     state = opt.state.get(p)
@@ -270,7 +290,7 @@ class FusedHERDDPGUpdate:
                         return None
                     for lst, t in zip(lists, (p, p.grad, state["exp_avg"], state["exp_avg_sq"], state["step"])):
                         lst.append(t)
-        return [(dict(zip(("lr", "beta1", "beta2", "eps", "weight_decay"), key)), lists) for key, lists in plan.items()]
+        return [(dict(zip(ADAM_HYPERPARAMETERS, key)), lists) for key, lists in plan.items()]
 
     def _step(self, plan) -> None:
         if plan is None:
@@ -318,9 +338,7 @@ class FusedHERDDPGUpdate:
             d_z = d_pi.mul_(1.0 - pi * pi)  # tanh's backward
             mlp_backward(d_z, a_inputs, actor, g_actor)
             if i == n - 1:  # HERDDPGLoss's outputs, of the last step, before it changes the weights
-                l2 = self.action_l2 * pi.pow(2).mean()
-                out = {"loss_value": err.pow(2).mean(), "loss_actor": -q[B:].mean() + l2, "pred_value": q[:B].mean(),
-                       "target_value": y[rows].mean(), "action_l2": l2}
+                out = step_outputs(q, pi, err, y[rows], self.action_l2)
             self._step(adam)
             if adam is None:
                 adam = self._adam_plan()
@@ -339,8 +357,6 @@ class FusedHERDDPGUpdate:
             for p, g in zip(params, [g for pair in g_actor + g_critic for g in pair]):
                 p.grad = g
             if i == n - 1:
-                l2 = self.action_l2 * pi.pow(2).mean()
-                out = {"loss_value": err.pow(2).mean(), "loss_actor": -q[B:].mean() + l2, "pred_value": q[:B].mean(),
-                       "target_value": y[rows].mean(), "action_l2": l2}
+                out = step_outputs(q, pi, err, y[rows], self.action_l2)
             self._step(self._adam_plan())
         return out

@@ -27,13 +27,15 @@ from __future__ import annotations
 import random
 import time
 from contextlib import contextmanager
+from typing import NamedTuple
 
 import numpy as np
 import torch
 from torch.func import vmap
 
 from leaper.errors import ConfigError
-from leaper.learning.ddpg import FusedHERDDPGUpdate, fused_step_grads, linears
+from leaper.learning.ddpg import (ADAM_HYPERPARAMETERS, FusedHERDDPGUpdate, fused_adam_hyperparameters, fused_step_grads,
+                                  linears, step_outputs)
 
 
 class GlobalRNG:
@@ -61,20 +63,19 @@ class GlobalRNG:
             self.state = self._capture()
 
 
-def _adam_groups(fused: list[FusedHERDDPGUpdate]) -> list[dict]:
-    """The Adam hyperparameters of the actor and the critic (one dict each), the same in every seed."""
-    groups = []
-    for name in ("actor_opt", "critic_opt"):
-        hps = set()
-        for f in fused:
-            (group,) = getattr(f, name).param_groups
-            hps.add((group["lr"], *group["betas"], group["eps"], group["weight_decay"]))
-            if not group.get("fused") or group["amsgrad"] or group["maximize"] or isinstance(group["lr"], torch.Tensor):
-                raise ConfigError("seeds=[...]: the stacked update needs fused Adam without amsgrad/maximize (the agent's)")
-        if len(hps) != 1:
-            raise ConfigError("seeds=[...]: every seed must have the same optimiser settings")
-        groups.append(dict(zip(("lr", "beta1", "beta2", "eps", "weight_decay"), hps.pop())))
-    return groups
+def _adam_hyperparameters(fused: list[FusedHERDDPGUpdate], name: str) -> dict:
+    """The Adam hyperparameters of optimiser `name` (actor_opt or critic_opt), the same in every seed."""
+    hps = set()
+    for f in fused:
+        opt = getattr(f, name)
+        (group,) = opt.param_groups
+        hp = fused_adam_hyperparameters(opt, group)
+        if hp is None:
+            raise ConfigError("seeds=[...]: the stacked update needs fused Adam without amsgrad/maximize (the agent's)")
+        hps.add(hp)
+    if len(hps) != 1:
+        raise ConfigError("seeds=[...]: every seed must have the same optimiser settings")
+    return dict(zip(ADAM_HYPERPARAMETERS, hps.pop()))
 
 
 def _adam_state(opt: torch.optim.Optimizer, p: torch.Tensor) -> dict:
@@ -102,44 +103,62 @@ def stacked_fused_update(fused: list[FusedHERDDPGUpdate], inputs: list[tuple[tor
     action = torch.stack([x[2] for x in inputs])
     y = torch.stack(ys)
     B = og.shape[1] // n
-    hp_actor, hp_critic = _adam_groups(fused)
-    # Per network: the K seeds' parameter tensors, in linears() order, and their optimiser.
-    nets = []
-    for params_of, net_of, opt_of, hp in (("actor_network_params", "actor_net", "actor_opt", hp_actor),
-                                          ("value_network_params", "critic_net", "critic_opt", hp_critic)):
-        per_seed = [[t for pair in linears(getattr(f.loss, params_of), getattr(f, net_of)) for t in pair] for f in fused]
-        states = [[_adam_state(getattr(f, opt_of), p) for p in ps] for f, ps in zip(fused, per_seed)]
-        steps = {float(s["step"]) for st in states for s in st}
-        if len(steps) != 1:
-            raise ConfigError("seeds=[...]: the seeds' optimisers are at different steps (checkpoints of different runs?)")
-        stacked = [torch.stack([ps[j] for ps in per_seed]) for j in range(len(per_seed[0]))]
-        moments = [[torch.stack([st[j][m] for st in states]) for j in range(len(stacked))] for m in ("exp_avg", "exp_avg_sq")]
-        step = [states[0][j]["step"].clone() for j in range(len(stacked))]
-        nets.append((per_seed, states, stacked, moments, step, hp))
-    (_, _, actor_s, _, _, _), (_, _, critic_s, _, _, _) = nets
-    actor = list(zip(actor_s[0::2], actor_s[1::2]))
-    critic = list(zip(critic_s[0::2], critic_s[1::2]))
+    actor, critic = (_StackedNet.of(fused, *names) for names in (("actor_network_params", "actor_net", "actor_opt"),
+                                                                  ("value_network_params", "critic_net", "critic_opt")))
     action_l2 = fused[0].action_l2
+    actor_linears, critic_linears = actor.linears(), critic.linears()  # the stacked tensors, stepped in place
     for i in range(n):
         rows = slice(i * B, (i + 1) * B)
-        g_actor, g_critic, q, pi, err = _vmapped_step(og[:, rows], action[:, rows], y[:, rows], actor, critic, action_l2)
-        for (_, _, stacked, (m1, m2), step, hp), grads in ((nets[0], g_actor), (nets[1], g_critic)):
-            torch._foreach_add_(step, 1)
-            torch._fused_adam_(stacked, [g for pair in grads for g in pair], m1, m2, [], step, amsgrad=False,
-                               maximize=False, grad_scale=None, found_inf=None, **hp)
-    for per_seed, states, stacked, (m1, m2), step, _ in nets:
-        for k in range(K):
-            for j, p in enumerate(per_seed[k]):
-                p.copy_(stacked[j][k])
-                states[k][j]["exp_avg"].copy_(m1[j][k])
-                states[k][j]["exp_avg_sq"].copy_(m2[j][k])
-                states[k][j]["step"].copy_(step[j])
-    outs = []
-    for k in range(K):
-        l2 = action_l2 * pi[k].pow(2).mean()
-        outs.append({"loss_value": err[k].pow(2).mean(), "loss_actor": -q[k, B:].mean() + l2, "pred_value": q[k, :B].mean(),
-                     "target_value": y[k, (n - 1) * B:].mean(), "action_l2": l2})
-    return outs
+        g_actor, g_critic, q, pi, err = _vmapped_step(og[:, rows], action[:, rows], y[:, rows], actor_linears,
+                                                      critic_linears, action_l2)
+        actor.adam_step(g_actor)
+        critic.adam_step(g_critic)
+    actor.write_back()
+    critic.write_back()
+    return [step_outputs(q[k], pi[k], err[k], y[k, (n - 1) * B:], action_l2) for k in range(K)]
+
+
+class _StackedNet(NamedTuple):
+    """One network of K seeds for a cycle: each seed's parameter tensors (in `linears` order) and
+    their Adam states, the same stacked along a new first axis, and the optimiser's hyperparameters."""
+
+    per_seed: list[list[torch.Tensor]]
+    states: list[list[dict]]
+    params: list[torch.Tensor]
+    exp_avg: list[torch.Tensor]
+    exp_avg_sq: list[torch.Tensor]
+    step: list[torch.Tensor]
+    hp: dict
+
+    @classmethod
+    def of(cls, fused: list[FusedHERDDPGUpdate], params_of: str, net_of: str, opt_of: str) -> "_StackedNet":
+        per_seed = [[t for pair in linears(getattr(f.loss, params_of), getattr(f, net_of)) for t in pair] for f in fused]
+        states = [[_adam_state(getattr(f, opt_of), p) for p in ps] for f, ps in zip(fused, per_seed)]
+        if len({float(s["step"]) for st in states for s in st}) != 1:
+            raise ConfigError("seeds=[...]: the seeds' optimisers are at different steps (checkpoints of different runs?)")
+        J = range(len(per_seed[0]))
+        return cls(per_seed, states, [torch.stack([ps[j] for ps in per_seed]) for j in J],
+                   [torch.stack([st[j]["exp_avg"] for st in states]) for j in J],
+                   [torch.stack([st[j]["exp_avg_sq"] for st in states]) for j in J],
+                   [states[0][j]["step"].clone() for j in J], _adam_hyperparameters(fused, opt_of))
+
+    def linears(self) -> list[tuple[torch.Tensor, torch.Tensor]]:
+        return list(zip(self.params[0::2], self.params[1::2]))
+
+    def adam_step(self, grads) -> None:
+        """One step of the K seeds' Adams at once (the elementwise kernel their own `.step()` runs)."""
+        torch._foreach_add_(self.step, 1)
+        torch._fused_adam_(self.params, [g for pair in grads for g in pair], self.exp_avg, self.exp_avg_sq, [], self.step,
+                           amsgrad=False, maximize=False, grad_scale=None, found_inf=None, **self.hp)
+
+    def write_back(self) -> None:
+        """The stacked parameters and Adam states back into each seed's own tensors."""
+        for k, (ps, st) in enumerate(zip(self.per_seed, self.states)):
+            for j, p in enumerate(ps):
+                p.copy_(self.params[j][k])
+                st[j]["exp_avg"].copy_(self.exp_avg[j][k])
+                st[j]["exp_avg_sq"].copy_(self.exp_avg_sq[j][k])
+                st[j]["step"].copy_(self.step[j])
 
 
 class SeedBatch:
