@@ -156,9 +156,7 @@ def _hydra_message(exc: Exception, schema: type | None = None) -> str:
 
 
 def _first_line(message: str) -> str:
-    from leaper.config import with_float_hint
-
-    return with_float_hint(message.strip().splitlines()[0].strip())
+    return message.strip().splitlines()[0].strip()
 
 
 def _closest_key(key: str, schema: type) -> str | None:

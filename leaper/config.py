@@ -173,13 +173,7 @@ def _one_line(exc: Exception) -> str:
     key = getattr(exc, "full_key", None)
     lines = [ln.strip() for ln in str(msg).splitlines() if ln.strip() and not ln.strip().startswith(("full_key", "object_type"))]
     text = "; ".join(lines)
-    text = with_float_hint(text)
     return f"{key}: {text}" if key and key not in text else text
-
-
-def with_float_hint(text: str) -> str:
-    """OmegaConf refuses an int in a list of floats (`[0.3, 0.3, 0]`): say the fix."""
-    return text + (" (write a float such as 0.0, not 0)" if "(int) is incompatible with type hint 'float'" in text else "")
 
 
 def env_kind_message(ablate: bool, name) -> str:

@@ -20,7 +20,7 @@ cubes:
   others:
     - {cube2}
     - [0.75, 0.55, 0.3]
-walls: [[0.6, 0.4, 0.2, 0.06, 0.0]]
+walls: [[0.6, 0.4, 0.2, 0.06, 0]]      # an int where a float goes, as users write YAML
 goal: {{position: {goal}}}
 horizon: 40
 physics: {{threads: 1}}

@@ -61,7 +61,7 @@ def test_command_help_shows_its_config_groups(tmp_path, cmd):
         (["train", "-m", "seed=0,-1"], "seed=-1"),
         (["train", "train.resume=true"], "train.resume=true needs hydra.run.dir=<the run folder to continue>"),
         (["plan", "--config-dir", "/no/such/folder", "env=mine"], "--config-dir /no/such/folder: no such folder"),
-        (["train", "env.cubes.others=[[0.39,0.38,0],[0.61,0.47,-0.2]]"], "(write a float such as 0.0, not 0)"),
+        (["train", "env.cubes.others=[[0.39,0.38,zero],[0.61,0.47,-0.2]]"], "env.cubes.others[0]: expected numbers, got [0.39, 0.38, 'zero']"),
     ],
 )
 def test_bad_input_fails_in_one_line_without_a_run_folder(tmp_path, args, expected):

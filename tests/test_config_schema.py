@@ -84,9 +84,9 @@ def test_a_scene_file_with_a_bad_key_or_value_is_refused_naming_the_file(tmp_pat
     scene.write_text(body + "  otherz: [[0.3, 0.3, 0.0], [0.7, 0.5, 0.0]]\n")
     with pytest.raises(ConfigError, match=r"env.cubes.otherz \(in env/mine.yaml\): unknown key; did you mean env.cubes.others\?"):
         typed_jobs("plan", PlanCommand, ["--config-dir", str(tmp_path), "env=mine"])
-    scene.write_text(body + "  others: [[0.3, 0.3, 0], [0.7, 0.5, 0.0]]\n")
-    with pytest.raises(ConfigError, match=r"env.cubes.others\[0\] \(in env/mine.yaml\): .* \(write a float such as 0.0, not 0\)"):
-        typed_jobs("plan", PlanCommand, ["--config-dir", str(tmp_path), "env=mine"])
+    scene.write_text(body + "  others: [[0.3, 0.3, 0], [0.7, 0.5, 0.0]]\n")  # an int in a row of numbers (omegaconf#1054) is a float
+    cfg = typed_jobs("plan", PlanCommand, ["--config-dir", str(tmp_path), "env=mine"])[0]
+    assert cfg.env.cubes.others[0] == [0.3, 0.3, 0.0] and isinstance(cfg.env.cubes.others[0][2], float)
     scene.write_text(body + "  others: [[0.3, 0.3, 0.0], [0.7, 0.5, 0.0]]\n")
     cfg = typed_jobs("plan", PlanCommand, ["--config-dir", str(tmp_path), "env=mine"])[0]
     assert cfg.env.name == "mine" and cfg.env.horizon == 50 and len(cfg.env.hand.boxes) == 3  # the rest from the base scene

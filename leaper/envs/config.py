@@ -11,6 +11,7 @@ y away from the robot).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 from omegaconf import MISSING
 
@@ -35,7 +36,7 @@ class HandConfig:
     start: list[float] = field(default_factory=lambda: [0.5, 0.08, 0.0])  # x_I of the hand; at yaw 0 the fingers point to +y
     # Footprint boxes in the hand frame, [centre_x, centre_y, size_x, size_y]: a 13 x 3 cm palm and two
     # 2 x 3.5 cm fingers, which make a 9 cm wide, 3.5 cm deep cradle.
-    boxes: list[list[float]] = field(default_factory=lambda: [[0.0, 0.0, 0.13, 0.03], [-0.055, 0.0325, 0.02, 0.035],
+    boxes: list[list[Any]] = field(default_factory=lambda: [[0.0, 0.0, 0.13, 0.03], [-0.055, 0.0325, 0.02, 0.035],
                                                               [0.055, 0.0325, 0.02, 0.035]])
     mass: float = 1.0  # kg (velocity-servoed, so mass matters little)
     friction: float = 0.5  # nominal friction of the hand's surfaces
@@ -49,7 +50,7 @@ class CubesConfig:
     mass: float = 0.3  # nominal mass, kg
     friction: float = 0.5  # nominal friction
     target: list[float] = field(default_factory=lambda: [0.5, 0.2, 0.0])  # x_I of the target, in front of the hand
-    others: list[list[float]] = MISSING  # x_I of cube 2 and cube 3: the scene file places them (near the path)
+    others: list[list[Any]] = MISSING  # x_I of cube 2 and cube 3: the scene file places them (near the path)
 
 
 @dataclass
@@ -103,7 +104,7 @@ class EnvConfig:
     table: TableConfig = field(default_factory=TableConfig)
     hand: HandConfig = field(default_factory=HandConfig)
     cubes: CubesConfig = field(default_factory=CubesConfig)
-    walls: list[list[float]] = field(default_factory=list)  # immovable obstacles [centre_x, centre_y, size_x, size_y, yaw]
+    walls: list[list[Any]] = field(default_factory=list)  # immovable obstacles [centre_x, centre_y, size_x, size_y, yaw]
     start_noise: StartNoiseConfig = field(default_factory=StartNoiseConfig)
     goal: GoalConfig = field(default_factory=GoalConfig)
     horizon: int = 50  # control steps per episode (50 in Env 1 and 2, 150 in Env 3)
@@ -117,6 +118,12 @@ class EnvConfig:
         t = self.table
         if not (t.x_max > t.x_min and t.y_max > t.y_min):
             raise ConfigError(f"env.table: x_max/y_max must exceed x_min/y_min, got {t}")
+        # Rows of numbers are typed list[list[Any]] because OmegaConf refuses an int in a merged
+        # list[list[float]] (omegaconf#1054, open in 2.3: `[0.3, 0.4, 0]` in a scene file would fail);
+        # their numbers are checked and made floats here instead.
+        self.hand.boxes = _rows("env.hand.boxes", self.hand.boxes)
+        self.cubes.others = _rows("env.cubes.others", self.cubes.others)
+        self.walls = _rows("env.walls", self.walls)
         _pose("env.hand.start", self.hand.start)
         _pose("env.cubes.target", self.cubes.target)
         for i, p in enumerate(self.cubes.others):
@@ -156,6 +163,16 @@ class EnvConfig:
         if r.mass_std < 0 or r.friction_std < 0 or not 0 < r.min_fraction < 1:
             raise ConfigError("env.randomisation: stds must be >= 0 and min_fraction in (0, 1)")
         return self
+
+
+def _rows(key: str, rows) -> list[list[float]]:
+    """A list of rows of real numbers as floats; anything else refused in one line naming the row."""
+    out = []
+    for i, row in enumerate(rows):
+        if not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in row):
+            raise ConfigError(f"{key}[{i}]: expected numbers, got {list(row)}")
+        out.append([float(v) for v in row])
+    return out
 
 
 def _pose(key: str, p) -> None:
