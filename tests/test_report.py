@@ -150,7 +150,7 @@ def test_the_plan_frontier_is_reported_for_runs_that_record_it(tmp_path):
     curves = {c.method: c for c in agg.learning_curves(find_runs([tmp_path]), "plan_frontier_fraction")}
     assert set(curves) == {"QS LeaPER [reset.plan_sampling=frontier]", "QS LeaPER [reset.plan_sampling=uniform]"}
     np.testing.assert_allclose(curves["QS LeaPER [reset.plan_sampling=frontier]"].mean, [0.95, 0.65, 0.35])
-    text = build_report([tmp_path], tmp_path / "report").read_text()
+    text = build_report([tmp_path], tmp_path / "report")[0].read_text()
     assert "## Plan-state frontier" in text and (tmp_path / "report" / "plan_frontier.png").is_file()
     assert "| env3 | QS LeaPER [reset.plan_sampling=frontier] | 2 | 200 | 0.35 |" in text
 
@@ -167,6 +167,50 @@ def test_a_resumed_run_is_reported_with_the_episodes_and_training_time_it_really
     make_run(tmp_path / "run", "train", cfg, {"metrics.csv": rows, "eval.json": eval_json("env1", "policy", 0.2)}, wall_s=30.0)
     (tmp_path / "run" / ".hydra" / "resume-1").mkdir()
     (tmp_path / "run" / ".hydra" / "resume-1" / "overrides.yaml").write_text(yaml.safe_dump(["train.resume=true", "train.episodes=200"]))
-    text = build_report([tmp_path], tmp_path / "report").read_text()
+    text = build_report([tmp_path], tmp_path / "report")[0].read_text()
     assert "| env1 | QS LeaPER | 0 | 200 | 2 x 40 | 100 / 20 | 100 | 20.0 (20.0-20.0) |" in text
     assert "`leaper train seed=0; then leaper train train.resume=true train.episodes=200` |" in text  # how to repeat it
+
+
+def test_the_headline_table_is_written_into_a_markdown_file_between_its_markers(sweep):
+    readme = sweep / "README.md"
+    readme.write_text("# Mine\n\nintro\n<!-- leaper report headline: old -->\n| stale | table |\n<!-- end leaper report headline -->\n\nrest\n")
+    r = subprocess.run([sys.executable, "-m", "leaper.cli.main", "report", str(sweep), "--into", str(readme)],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    text = readme.read_text()
+    assert text.startswith("# Mine\n\nintro\n<!-- leaper report headline: made by `leaper report ") and text.endswith(
+        "<!-- end leaper report headline -->\n\nrest\n")
+    assert "stale" not in text and f"--into {readme}`" in text
+    row = next(line for line in text.splitlines() if line.startswith("| env1 |"))
+    # HER: 2 seeds (0.85, 0.60): their mean with a t-interval; Weld: 1 of the env's 2 seeds, its own Wilson interval
+    assert row.startswith("| env1 | 400 | 0, 1 | — | 0.72 [0.00, 1.00] (mean of 2 seeds) | 1.00 [1.00, 1.00] (mean of 2 seeds) |")
+    assert "| 0.95 [0.90, 0.98] (seed 0) |" in row
+    assert "| 400 (1 of 2 seeds reached) / 200 / 200 | 1.00; 80 % within 1000 |" in row
+    assert row in (sweep / "report" / "report.md").read_text()  # the same table as the report's headline
+
+
+def test_a_file_without_a_headline_block_is_refused_before_anything_is_written(sweep):
+    notes = sweep / "notes.md"
+    notes.write_text("no markers here\n")
+    r = subprocess.run([sys.executable, "-m", "leaper.cli.main", "report", str(sweep), "--into", str(notes)],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "headline block" in r.stderr
+    assert notes.read_text() == "no markers here\n" and not (sweep / "report").exists()
+
+
+def test_where_the_plan_came_from_names_a_variant_only_within_a_method(tmp_path):
+    def lea(name, contact, plan=None):
+        cfg = {"env": {"name": "env2"}, "reset": {"alpha": 0.5, "plan": plan}, "planner": {"contact": contact}, "seed": 0}
+        files = {"metrics.csv": metrics_csv([0.5]), "eval.json": eval_json("env2", "policy", 0.5)}
+        if plan:
+            files["plan.json"] = json.dumps({"steps": 134, "contact": contact})
+        make_run(tmp_path / name, "train", cfg, files)
+
+    lea("qs", "quasistatic", plan="/plans/qs/plan.npz")  # QS given its plan, Weld planning its own: each method has one source
+    lea("weld", "weld")
+    assert {r.path.name: r.method for r in find_runs([tmp_path])} == {"qs": "QS LeaPER", "weld": "Weld LeaPER"}
+    lea("qs_own", "quasistatic")  # a QS run that planned its own: now QS runs differ in it
+    methods = {r.path.name: r.method for r in find_runs([tmp_path])}
+    assert methods["qs"] == "QS LeaPER [reset.plan=134 steps]" and methods["qs_own"] == "QS LeaPER [reset.plan=planner]"
+    assert methods["weld"] == "Weld LeaPER"

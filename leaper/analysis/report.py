@@ -17,10 +17,15 @@ import numpy as np
 from leaper.analysis import aggregate as agg
 from leaper.analysis.runs import Run, base_of, display_path, find_runs, natural_key
 from leaper.errors import ArtifactError
+from leaper.stats import mean_ci, wilson_interval
 
 METHOD_ORDER = ["HER", "Weld LeaPER", "QS LeaPER", "Dynamic LeaPER"]
 CONTROLLER_COLUMNS = [("open_loop", "Open-Loop"), ("ilqr", "iLQR"), ("policy", "LeaPER")]
 PAPER_TABLE = {"env1": (0.00, 0.78, 1.00), "env2": (0.06, 0.08, 0.92), "env3": (0.02, 0.14, 0.99)}
+# The paper's LeaPER results per env (its Figure and text): final success after 5000 episodes; its speed-up claims.
+PAPER_LEAPER = {"env1": "1.00; 80 % within 1000", "env2": "0.92; 5x fewer episodes than HER", "env3": "0.99"}
+HEADLINE_METHODS = ["HER", "QS LeaPER", "Weld LeaPER"]
+CONTACT_SHORT = {"HER": "HER", "QS LeaPER": "QS", "Weld LeaPER": "Weld", "Dynamic LeaPER": "Dynamic"}
 
 
 def _order(method: str) -> tuple[int, str]:
@@ -52,9 +57,13 @@ def plot_learning_curves(curves: list[agg.Curve], out: Path, name: str = "learni
     entries = max(sum(c.env == env for c in curves) for env in envs)
     fig, axes = plt.subplots(1, len(envs), figsize=(4.6 * len(envs), 3.4 + 0.2 * entries), squeeze=False)
     for ax, env in zip(axes[0], envs):
+        variants: dict[str, int] = {}
         for c in sorted((c for c in curves if c.env == env), key=lambda c: _order(c.method)):
-            ax.plot(c.episodes, c.mean, label=f"{c.method} (n={c.seeds})")
-            ax.fill_between(c.episodes, np.clip(c.low, 0, 1), np.clip(c.high, 0, 1), alpha=0.25)  # a rate's band: in [0, 1]
+            # One colour per method in every panel (the paper's figure); a method's variants differ by line style.
+            colour, style = f"C{_order(c.method)[0]}", ["-", "--", ":", "-."][variants.setdefault(base_of(c.method), 0) % 4]
+            variants[base_of(c.method)] += 1
+            ax.plot(c.episodes, c.mean, color=colour, linestyle=style, label=f"{c.method} (n={c.seeds})")
+            ax.fill_between(c.episodes, np.clip(c.low, 0, 1), np.clip(c.high, 0, 1), color=colour, alpha=0.2)  # a rate's band: in [0, 1]
         ax.set_title(env)
         ax.set_xlabel("training episodes")
         ax.set_ylim(-0.02, 1.02)
@@ -77,6 +86,8 @@ def plot_episodes_to_threshold(rows: list[agg.EpisodesToSuccess], out: Path, thr
     methods = sorted({r.method for r in rows}, key=_order)
     width = 0.8 / max(1, len(methods))
     labelled: dict[str, bool] = {}
+    # The learning curves' colours (one per method); a method's variants are paler, in the order they sort.
+    shade = {m: sum(base_of(n) == base_of(m) for n in methods[:k]) for k, m in enumerate(methods)}
     fig, ax = plt.subplots(figsize=(1.8 + 1.6 * len(envs), 3.4 + 0.2 * len(methods)))
     for k, method in enumerate(methods):
         for i, env in enumerate(envs):
@@ -87,11 +98,12 @@ def plot_episodes_to_threshold(rows: list[agg.EpisodesToSuccess], out: Path, thr
             x = i + (k - (len(methods) - 1) / 2) * width
             # A median that was never reached is drawn hatched up to the runs' budget, labelled "> budget".
             shown = med if np.isfinite(med) else r.budget
-            ax.bar(x, shown, width, color=f"C{k}", label=method if not labelled.get(method) else None,
+            ax.bar(x, shown, width, color=f"C{_order(method)[0]}", alpha=1.0 / (1 + shade[method]),
+                   label=method if not labelled.get(method) else None,
                    hatch=None if np.isfinite(med) else "//")
             labelled[method] = True
             if not np.isfinite(med):
-                ax.text(x, shown, f"> {r.budget:.0f}", ha="center", va="bottom", fontsize=7)
+                ax.text(x, shown, f"> {r.budget:.0f}", ha="center", va="bottom", fontsize=7, rotation=90)
             if np.isfinite(lo):
                 ax.errorbar(x, shown, yerr=[[shown - lo], [(hi if np.isfinite(hi) else r.budget) - shown]], color="k", capsize=3)
     ax.set_xticks(range(len(envs)), envs)
@@ -141,6 +153,77 @@ def _machines(runs: list[Run]) -> str:
     return "; ".join(parts) if parts else "not recorded"
 
 
+def _final_cell(runs: list[Run], name_seed: bool = False) -> str:
+    """Final success of one method's runs: one seed gives its final evaluation with a 90 % Wilson interval
+    over its episodes (`name_seed`: and says which seed); several seeds their mean with a 90 % Student-t
+    interval over seeds."""
+    if len(runs) == 1:
+        e = runs[0].json("eval.json")
+        n = int(e["episodes"])
+        k = int(round(float(e["success_rate"]) * n))
+        lo, hi = wilson_interval(k, n, 0.90)
+        return f"{k / n:.2f} [{lo:.2f}, {hi:.2f}]" + (f" (seed {runs[0].seed})" if name_seed else "")
+    mean, lo, hi = mean_ci(np.array([[agg.final_success(r)] for r in runs]))
+    return f"{mean[0]:.2f} [{max(lo[0], 0):.2f}, {min(hi[0], 1):.2f}] (mean of {len(runs)} seeds)"
+
+
+def _plan_steps(run: Run) -> str | None:
+    """The steps of the plan a LeaPER run trained from (the plan.json it keeps; None for runs without one)."""
+    try:
+        return str(run.json("plan.json")["steps"])
+    except (KeyError, OSError, ValueError):
+        return None
+
+
+def headline_lines(train: list[Run], threshold: float = 0.8) -> list[str]:
+    """The README's results table: per env, final success and episodes to `threshold` of HER, QS LeaPER and
+    Weld LeaPER, next to the paper's. A method's variants (runs of other settings, named by `label_variants`)
+    get a value each, with their settings, so no value mixes settings."""
+    to_x = {(r.env, r.method): r for r in agg.episodes_to_threshold(train, threshold)}
+    short = " / ".join(CONTACT_SHORT.get(m, m) for m in HEADLINE_METHODS)
+    lines = [f"| env | episodes | seeds | plan steps | " + " | ".join(HEADLINE_METHODS) +
+             f" | episodes to {threshold:.0%}, median: {short} | paper (LeaPER) |",
+             "|---|---|---|---|" + "---|" * len(HEADLINE_METHODS) + "---|---|"]
+    for env in sorted({r.env for r in train}):
+        runs = [r for r in train if r.env == env]
+        several = len({r.seed for r in runs}) > 1
+        cells, speed = [], []
+        for base in HEADLINE_METHODS:
+            finals, firsts = [], []
+            for m in sorted({r.method for r in runs if base_of(r.method) == base}):
+                v = f" ({m[len(base) + 2:-1]})" if m != base else ""
+                finals.append(_final_cell([r for r in runs if r.method == m], several) + v)
+                e = to_x[(env, m)]
+                reached = f" ({e.reached} of {len(e.per_seed)} seeds reached)" if 0 < e.reached < len(e.per_seed) else ""
+                firsts.append(_fmt_eps(e.percentile(50)) + reached + v)
+            cells.append("; ".join(finals) or "not run")
+            speed.append("; ".join(firsts) or "—")
+        plans = sorted({f"{CONTACT_SHORT.get(base_of(r.method), '?')} {steps}" for r in runs
+                        if not r.is_her and (steps := _plan_steps(r))}, key=natural_key)
+        lines.append(f"| {env} | {_distinct(_trained(r) for r in runs)} | {_distinct(r.seed for r in runs)} | "
+                     f"{', '.join(plans) or '—'} | " + " | ".join(cells) + f" | {' / '.join(speed)} | {PAPER_LEAPER.get(env, '—')} |")
+    return lines
+
+
+BLOCK_BEGIN = "<!-- leaper report headline"
+BLOCK_END = "<!-- end leaper report headline -->"
+
+
+def replace_headline_block(text: str, lines: list[str], command: str, where: str = "the file") -> str:
+    """`text` with its headline block (between a line starting BLOCK_BEGIN and the line BLOCK_END) replaced
+    by `lines`, under a begin marker naming `command`. A Markdown file keeps its results table generated
+    from the runs this way (`leaper report ... --into README.md`) instead of copied by hand."""
+    rows = text.splitlines(keepends=True)
+    begins = [i for i, ln in enumerate(rows) if ln.startswith(BLOCK_BEGIN)]
+    ends = [i for i, ln in enumerate(rows) if ln.strip() == BLOCK_END]
+    if len(begins) != 1 or len(ends) != 1 or ends[0] < begins[0]:
+        raise ArtifactError(f"{where} needs exactly one headline block: a line starting `{BLOCK_BEGIN}` and, below it, "
+                            f"the line `{BLOCK_END}`; add them where the table goes")
+    b, e = begins[0], ends[0]
+    block = [f"{BLOCK_BEGIN}: made by `{command}`; edit the runs, not this table -->\n"] + [ln + "\n" for ln in lines]
+    return "".join(rows[:b] + block + rows[e:])
+
+
 def settings_lines(train: list[Run], evals: list[Run]) -> list[str]:
     """What the aggregates are made of: budgets, schedules, evaluation protocol, seeds, wall times.
 
@@ -178,14 +261,17 @@ def settings_lines(train: list[Run], evals: list[Run]) -> list[str]:
     return lines
 
 
-def build_report(paths: list[str | Path], out: str | Path, threshold: float = 0.8) -> Path:
+def build_report(paths: list[str | Path], out: str | Path, threshold: float = 0.8) -> tuple[Path, list[str]]:
+    """Write the report folder; return its report.md and the headline table's lines (empty without train runs)."""
     runs = find_runs(paths)
     if not runs:
         raise ArtifactError(f"no run folders (with .hydra/config.yaml) under {', '.join(map(str, paths))}")
+    train = [r for r in runs if r.ok and r.command == "train"]
+    headline = headline_lines(train, threshold) if train else []
     out = Path(out)
     tmp = Path(tempfile.mkdtemp(prefix=".report.", dir=out.parent if out.parent.exists() else None))
     try:
-        md = _write(runs, tmp, threshold, paths)
+        md = _write(runs, tmp, threshold, paths, headline)
         (tmp / "report.md").write_text(md)
         if out.exists():
             shutil.rmtree(out)
@@ -194,10 +280,10 @@ def build_report(paths: list[str | Path], out: str | Path, threshold: float = 0.
     finally:
         if tmp.exists():
             shutil.rmtree(tmp, ignore_errors=True)
-    return out / "report.md"
+    return out / "report.md", headline
 
 
-def _write(runs: list[Run], out: Path, threshold: float, paths) -> str:
+def _write(runs: list[Run], out: Path, threshold: float, paths, headline: list[str]) -> str:
     ok = [r for r in runs if r.ok]
     train = [r for r in ok if r.command == "train"]
     evals = [r for r in ok if r.command == "eval" and _eval_start(r) == "S"]
@@ -215,6 +301,10 @@ def _write(runs: list[Run], out: Path, threshold: float, paths) -> str:
     if from_plan:
         lines += [f"Not in the tables: {len(from_plan)} eval runs with `eval.start=plan` (episodes from plan states, not S): "
                   f"{', '.join(f'`{display_path(r.path)}`' for r in from_plan)}.", ""]
+    if train:
+        lines += ["## Headline", "", "Final success: 100-episode final evaluation from S (one seed: 90 % Wilson interval; several: "
+                  "mean and 90 % Student-t interval over seeds). `leaper report ... --into FILE` writes this table into FILE.", ""]
+        lines += headline + [""]
     lines += settings_lines(train, evals)
     if train:
         curves = agg.learning_curves(train)

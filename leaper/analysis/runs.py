@@ -44,6 +44,10 @@ INERT_KEYS = {"seed", "seeds", "progress", "serve", "cache_dir", "env.name", "en
                   "record_rollouts", "torch_threads", "resume", "auto_resume", "resume_from", "export_onnx", "device", "seed_update")}
 
 
+# Settings that name a variant only when they differ between runs of the same method (label_variants).
+PER_METHOD_KEYS = ("reset.plan",)
+
+
 def method_label(base: str, variant: str) -> str:
     """A train run's method as reports show it: the base method, then its distinguishing settings."""
     return f"{base} [{variant}]" if variant else base
@@ -230,9 +234,12 @@ def label_variants(runs: list[Run]) -> None:
             by_env.setdefault(run.env, []).append((run, run.settings()))
     for group in by_env.values():
         keys = sorted({k for _, s in group for k in s})
-        varying = [k for k in keys if len({s[k] for _, s in group if k in s}) > 1]
+        varying = [k for k in keys if k not in PER_METHOD_KEYS and len({s[k] for _, s in group if k in s}) > 1]
         for run, s in group:
-            run.variant = ", ".join(f"{k}={s[k]}" for k in varying if k in s)
+            # Where the plan came from differs between contact models by construction (each has its own plan),
+            # so it names a variant only among runs of the same method.
+            own = [k for k in PER_METHOD_KEYS if len({t[k] for r, t in group if k in t and r.base_method == run.base_method}) > 1]
+            run.variant = ", ".join(f"{k}={s[k]}" for k in sorted(varying + own) if k in s)
 
 
 def natural_key(text: str) -> list:
