@@ -7,6 +7,7 @@ defaults:
   - planner: pcrrt         # used when reset.plan is not given: the plan is made (or found in the cache) first
   - reset: leaper          # reset distribution: leaper (alpha 0.5) | her (alpha 0)
   - agent: ddpg_her        # learner hyperparameters
+  - method: null           # method=her|qs_leaper|weld_leaper: the paper's three methods as one choice (conf/method/)
   - _self_
 hydra:
   job:

@@ -90,3 +90,16 @@ def test_a_scene_file_with_a_bad_key_or_value_is_refused_naming_the_file(tmp_pat
     scene.write_text(body + "  others: [[0.3, 0.3, 0.0], [0.7, 0.5, 0.0]]\n")
     cfg = typed_jobs("plan", PlanCommand, ["--config-dir", str(tmp_path), "env=mine"])[0]
     assert cfg.env.name == "mine" and cfg.env.horizon == 50 and len(cfg.env.hand.boxes) == 3  # the rest from the base scene
+
+
+def test_the_papers_three_methods_are_one_group_to_sweep_over():
+    from leaper.cli.common import typed_jobs
+
+    jobs = typed_jobs("train", TrainCommand, ["-m", "method=her,qs_leaper,weld_leaper", "env=env2"])
+    assert [(j.env.name, j.reset.alpha, j.planner.contact) for j in jobs] == [
+        ("env2", 0.0, "quasistatic"), ("env2", 0.5, "quasistatic"), ("env2", 0.5, "weld")]
+    bare = typed_jobs("train", TrainCommand, [])[0]
+    assert typed_jobs("train", TrainCommand, ["method=qs_leaper"])[0] == bare  # the default is QS LeaPER
+    assert typed_jobs("train", TrainCommand, ["method=her", "reset.alpha=0.3"])[0].reset.alpha == 0.3  # the command line wins
+    with pytest.raises(ConfigError, match=r"method=mine: unknown option; available: her, qs_leaper, weld_leaper"):
+        typed_jobs("train", TrainCommand, ["method=mine"])
