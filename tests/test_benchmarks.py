@@ -1,4 +1,5 @@
-"""The sample-efficiency summary never pools runs of different learning settings."""
+"""The benchmark scripts' own logic: the sample-efficiency summary never pools runs of different
+learning settings; the plan diagnostic tells a push from a pull."""
 
 import importlib.util
 import json
@@ -7,8 +8,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def _summary_module():
-    spec = importlib.util.spec_from_file_location("se_summary", ROOT / "benchmarks" / "sample_efficiency_summary.py")
+def _summary_module(name: str = "sample_efficiency_summary"):
+    spec = importlib.util.spec_from_file_location(name, ROOT / "benchmarks" / f"{name}.py")
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
     return mod
@@ -30,3 +31,18 @@ def test_runs_of_different_settings_are_summarised_apart(tmp_path):
     assert summary["alpha=0.5 [agent.action_l2=1.0]"]["episodes_to_threshold"] == [1300]
     assert summary["alpha=0.5 [settings not recorded]"]["episodes_to_threshold"] == [1600]
     assert len(summary) == 3
+
+
+def test_a_pull_is_told_from_a_push_and_a_still_target():
+    import numpy as np
+
+    pulls = _summary_module("plan_pulls").pulls
+    hand = lambda y: [0.5, y, 0.0]  # noqa: E731
+    # step 0: hand below the target moves up and the target moves up, away from it: a push;
+    # step 1: the hand is above the target and the target moves up, towards it: a pull (weld only);
+    # step 2: the target stays.
+    states = np.array([[hand(0.08), [0.5, 0.20, 0.0]], [hand(0.35), [0.5, 0.22, 0.0]],
+                       [hand(0.40), [0.5, 0.30, 0.0]], [hand(0.40), [0.5, 0.30, 0.0]]])
+    states = np.concatenate([states, np.zeros((4, 2, 3))], axis=1)  # the two other cubes, unused
+    out = pulls(states)
+    assert out[0] == 0 and out[1] == 1 and np.isnan(out[2])
