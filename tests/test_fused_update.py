@@ -107,6 +107,31 @@ def test_fused_update_equals_torchrl_eager_update(hidden, layers, batch, n, comp
     assert (eager.loss.actor_network_params["module", "net", "0", "weight"] - start).abs().max() > 1e-3
 
 
+def test_n_step_batches_give_the_fused_and_the_torchrl_update_the_same_targets():
+    """agent.n_step: TorchRL's TD0 discounts the bootstrap by gamma ** steps_to_next_obs, the fused update by its
+    folded (1 - terminated) factor; the same batches must give the same parameters (windows of 1-3 steps, some terminated)."""
+    torch.set_num_threads(1)
+    cfg = AgentConfig(hidden=64, layers=2, batch_size=32, n_step=3).validate()
+    eager, fused = agents(cfg)
+    buffer = make_her_buffer(reward, 10_000, 32, k=4, n_step=3, gamma=eager.gamma)
+    buffer.extend(random_episodes(50, seed=1))
+    batches = [buffer.sample() for _ in range(8)]
+    steps = torch.cat([b["steps_to_next_obs"] for b in batches])
+    assert set(steps.unique().tolist()) == {1, 2, 3}
+    for b in batches:
+        out_e = eager.update(b.clone())
+    out_f = fused.update_fused(torch.cat(batches), 8)
+    assert_same(eager, fused)
+    torch.testing.assert_close(out_f["target_value"], out_e["target_value"].detach(), rtol=1e-4, atol=1e-5)
+    one_step = agents(AgentConfig(hidden=64, layers=2, batch_size=32).validate())[0]
+    for b in batches:  # without steps_to_next_obs the same rows would bootstrap with gamma: a different update
+        b = b.clone()
+        del b["steps_to_next_obs"]
+        one_step.update(b)
+    key = "critic.('module', 'net', '0', 'weight')"
+    assert (weights(one_step)[key] - weights(eager)[key]).abs().max() > 1e-6
+
+
 def test_one_sample_per_cycle_deals_relabelled_rows_into_every_batch():
     """interleave gives each batch rows i, i + n, ...: HER puts its relabelled rows first in a sample."""
     x = torch.arange(12.0).reshape(12, 1)

@@ -130,3 +130,40 @@ def test_a_full_buffer_that_wraps_round_still_samples_goals_of_the_same_episode(
     plain.extend(episode_boundaries(tagged_rollout()))
     with pytest.raises(RuntimeError, match="ambiguous"):
         plain.sample()
+
+
+def test_n_step_returns_sum_the_relabelled_goal_s_rewards_up_to_the_episode_s_end():
+    gamma, n = 0.9, 3
+    buf = make_her_buffer(reward, capacity=1000, batch_size=4000, k=4, n_step=n, gamma=gamma)
+    buf.extend(episode_boundaries(tagged_rollout()))
+    batch = buf.sample()
+    env, step = batch["observation"].unbind(-1)
+    m = torch.clamp(T - step, max=n)  # the window stops at the episode's last transition (a time limit)
+    assert torch.equal(batch["steps_to_next_obs"].squeeze(-1), m.long())
+    assert torch.equal(batch["next", "observation"], torch.stack([env, step + m], -1))  # s_{t+m}, same episode
+    assert torch.equal(batch["next", "achieved_goal"][:, 0], 10 * env + step + m)
+    # rewards for the sampled goal along the window: 0 at the step whose outcome the goal is, else -1
+    hit = batch["desired_goal"][:, 0] - 1 - 10 * env  # relabelled: the step the goal came from; real goal: none
+    expected = sum(torch.where((k < m) & (step + k != hit), -(gamma ** k), torch.zeros(())) for k in range(n))
+    torch.testing.assert_close(batch["next", "reward"].squeeze(-1), expected.float())
+    relabelled = ~torch.all(batch["desired_goal"] == GOAL, dim=-1)
+    assert (m[~relabelled] == 3).any() and (m == 1).any()
+    full = (~relabelled) & (m == 3)
+    torch.testing.assert_close(batch["next", "reward"][full].squeeze(-1), torch.full((int(full.sum()),), -(1 + gamma + gamma ** 2)))
+
+
+def test_a_one_step_buffer_samples_what_it_always_did():
+    batch = sample_all()
+    assert "steps_to_next_obs" not in batch.keys()
+
+
+def test_an_n_step_window_stops_at_a_termination_and_keeps_it():
+    rollout = tagged_rollout()
+    rollout["next", "terminated"][0, 2] = True  # env 0 really ends at step 2 (the rest of its chunk is unused here)
+    buf = make_her_buffer(reward, capacity=1000, batch_size=4000, k=4, n_step=4, gamma=0.9)
+    buf.extend(episode_boundaries(rollout))
+    batch = buf.sample()
+    env, step = batch["observation"].unbind(-1)
+    before = (env == 0) & (step <= 2)
+    assert torch.equal(batch["steps_to_next_obs"][before].squeeze(-1), (3 - step[before]).long())
+    assert torch.all(batch["next", "terminated"][before]) and not torch.any(batch["next", "terminated"][env == 1])

@@ -126,6 +126,8 @@ class Agent(nn.Module):
             return norm(x) if norm is not None else x
 
         not_terminated = (~get(("next", "terminated"))).float()
+        if "steps_to_next_obs" in batches.keys():  # n-step returns: the bootstrap is gamma ** m, not gamma
+            not_terminated = not_terminated * self.gamma ** (get("steps_to_next_obs").float() - 1)
         return (get("observation", self.o_norm), get("desired_goal", self.g_norm), get("action").float(),
                 get(("next", "reward")).float(), not_terminated, get(("next", "observation"), self.o_norm),
                 get(("next", "desired_goal"), self.g_norm))

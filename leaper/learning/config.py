@@ -69,6 +69,12 @@ class AgentConfig:
     her_k: int = 4  # HER replay goals per real goal: her_ratio = 1 - 1/(1 + k) = 0.8
     norm_clip: float = 5.0  # normalised observations and goals are clipped to +- norm_clip
     buffer_size: int = 1_000_000  # replay capacity in transitions
+    # Beyond the paper: n-step returns for the critic. A sampled transition's target becomes
+    # r_t + gamma r_t+1 + ... + gamma^(m-1) r_t+m-1 + gamma^m Q'(s_t+m), all rewards for its (relabelled) goal,
+    # m = min(n_step, steps to its episode's end); 1 = the paper's one-step DDPG target. Uncorrected for
+    # off-policy actions (as in Ape-X / R2D2's n-step DDPG variants): it trades bias for faster credit
+    # assignment along long plans (Env 3's 150 steps). leaper.learning.her.NStepHERReplayBuffer.
+    n_step: int = 1
     # How the cycle's gradient steps run, the same algorithm either way: fused = one HER sample per cycle and a
     # hand-written backward without autograd (ddpg.FusedHERDDPGUpdate, tested to give HERDDPGLoss's parameters);
     # torchrl = TorchRL's HERDDPGLoss + autograd, one call per update (the reference the fused path is tested against).
@@ -91,6 +97,8 @@ class AgentConfig:
                 raise ConfigError(f"agent.{key}={getattr(self, key)}: must be in [0, 1]")
         if self.her_k < 0:
             raise ConfigError(f"agent.her_k={self.her_k}: must be >= 0")
+        if self.n_step < 1:
+            raise ConfigError(f"agent.n_step={self.n_step}: must be >= 1 (1 = the paper's one-step target)")
         if self.update not in ("fused", "torchrl"):
             raise ConfigError(f"agent.update={self.update}: must be fused or torchrl")
         return self

@@ -65,8 +65,61 @@ class WrapSafeHERReplayBuffer(HERReplayBuffer):
         return length, _resolve_cursor(cursor), full
 
 
-def make_her_buffer(compute_reward, capacity: int, batch_size: int, k: int = 4) -> HERReplayBuffer:
-    return WrapSafeHERReplayBuffer(
+class NStepHERReplayBuffer(WrapSafeHERReplayBuffer):
+    """HER 'future' sampling with n-step returns (`agent.n_step`): each sampled transition t, once its goal is
+    relabelled, gets the discounted sum of the rewards of steps t .. t+m-1 for that goal, the next state of step
+    t+m-1, and `steps_to_next_obs` = m, m = min(n, steps left in its episode). TorchRL's TD0 estimator
+    discounts the bootstrap by gamma ** steps_to_next_obs (HERDDPGLoss, the reference), and
+    `Agent.fused_inputs` folds gamma ** (m - 1) into the fused update's (1 - terminated) factor.
+    TorchRL's HERReplayBuffer has no n-step mode, and its MultiStep transform works on collector batches,
+    before the goals that HER relabels at sampling time, so the window is read here, after relabelling."""
+
+    def __init__(self, *args, n_step: int, gamma: float, **kwargs):
+        super().__init__(*args, **kwargs)
+        self.n_step, self.gamma = int(n_step), float(gamma)
+
+    def _sample(self, batch_size: int):
+        data, info = super()._sample(batch_size)
+        episode_ends = self._get_episode_ends(self._storage)
+        if self.n_step == 1 or len(episode_ends) == 0:
+            return data, info
+        idx = info["index"]
+        idx = torch.as_tensor(idx[0] if isinstance(idx, tuple) else idx)
+        _, ep_end = self._get_episode_range(idx, episode_ends)
+        ep_end = ep_end.to(idx.device)
+        goal = data.get(self.goal_key)
+        reward = data.get(self.reward_key).clone()
+        steps = torch.ones_like(idx)
+        last = idx.clone()
+        # A window grows while it is inside its episode and its last step did not terminate (a true end: no
+        # bootstrap past it); time limits are truncations and the episode's last transition ends the window.
+        grow = ~data.get(("next", "terminated")).view(-1) & (idx < ep_end)
+        for k in range(1, self.n_step):
+            if not grow.any():
+                break
+            j = torch.where(grow, idx + k, last)
+            step = self._storage.get(j).select(("next", "achieved_goal"), ("next", "terminated"))
+            step.set(self.goal_key, goal)  # the sampled (maybe relabelled) goal, for every step of the window
+            reward += grow.view(-1, 1) * (self.gamma ** k) * self.reward_fn(step)
+            steps += grow.long()
+            last = j
+            grow = grow & ~step.get(("next", "terminated")).view(-1) & (idx + k < ep_end)
+        tail = self._storage.get(last)
+        with data.unlock_():
+            data.set_(self.reward_key, reward)
+            for key in (("next", "observation"), ("next", "achieved_goal"), ("next", "done"), ("next", "terminated")):
+                data.set_(key, tail.get(key))
+            data.set("steps_to_next_obs", steps.view(-1, 1))
+        return data, info
+
+
+def make_her_buffer(compute_reward, capacity: int, batch_size: int, k: int = 4, n_step: int = 1,
+                    gamma: float | None = None) -> HERReplayBuffer:
+    """The HER 'future' buffer; with n_step > 1 (which needs gamma) its samples carry n-step returns."""
+    if n_step > 1 and gamma is None:
+        raise ValueError("n-step returns need the discount gamma")
+    cls, extra = (NStepHERReplayBuffer, {"n_step": n_step, "gamma": gamma}) if n_step > 1 else (WrapSafeHERReplayBuffer, {})
+    return cls(
         goal_reward_fn(compute_reward),
         her_ratio=her_ratio(k),
         strategy="future",
@@ -74,6 +127,7 @@ def make_her_buffer(compute_reward, capacity: int, batch_size: int, k: int = 4) 
         achieved_goal_key=("next", "achieved_goal"),  # the goal the transition reached (see module doc)
         storage=LazyTensorStorage(capacity),
         batch_size=batch_size,
+        **extra,
     )
 
 

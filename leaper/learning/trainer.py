@@ -59,7 +59,8 @@ class Trainer:
         self.callbacks = list(callbacks)
         self.reset_distribution = reset_distribution
         self.agent = Agent(agent_cfg, env.obs_dim, env.goal_dim, env.action_dim, env.horizon, device=train_cfg.device)
-        self.buffer = make_her_buffer(env.compute_reward, agent_cfg.buffer_size, agent_cfg.batch_size, agent_cfg.her_k)
+        self.buffer = make_her_buffer(env.compute_reward, agent_cfg.buffer_size, agent_cfg.batch_size, agent_cfg.her_k,
+                                      agent_cfg.n_step, self.agent.gamma)
         # Its own stream for reset-source draws, independent of the envs' (seeded by the caller).
         self.tenv = GoalEnvTorchRL(env, reset_distribution, seed=np.random.SeedSequence([seed, 0x5EED]))
         self.meta = {
