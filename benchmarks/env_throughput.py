@@ -6,7 +6,7 @@ Measured side by side in one process (the machine is shared and noisy), for B = 
   checks, observations, rewards);
 - env_2t: `RearrangementEnv.step` with two worker threads (mj_step releases the GIL);
 - rollout_2t: `mujoco.rollout` with two threads, a reference for what MuJoCo's own batching gives.
-Targets (issue 2): env overhead = raw_1t / env_1t - 1 <= 25 % at B >= 8; env_2t >= 1.5 x raw_1t at B >= 8.
+Targets (the project's env-throughput goals; docs/benchmarks.md): env overhead = raw_1t / env_1t - 1 <= 25 % at B >= 8; env_2t >= 1.5 x raw_1t at B >= 8.
 
     python benchmarks/env_throughput.py [--env env1] [--seconds 3] [--out results.json]
 """
