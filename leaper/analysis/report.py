@@ -7,6 +7,7 @@ report never leaves a half-written one): `report.md`, `learning_curves.png/.svg`
 
 from __future__ import annotations
 
+import re
 import shutil
 import tempfile
 import time
@@ -175,6 +176,11 @@ def _plan_steps(run: Run) -> str | None:
         return None
 
 
+def _short_keys(variant: str) -> str:
+    """A variant's settings by the last part of each key: `reset.plan_sampling=frontier` -> `plan_sampling=frontier`."""
+    return re.sub(r"(?<![\w.])(?:\w+\.)+(\w+=)", r"\1", variant)
+
+
 def headline_lines(train: list[Run], threshold: float = 0.8) -> list[str]:
     """The README's results table: per env, final success and episodes to `threshold` of HER, QS LeaPER and
     Weld LeaPER, next to the paper's. A method's variants (runs of other settings, named by `label_variants`)
@@ -191,7 +197,7 @@ def headline_lines(train: list[Run], threshold: float = 0.8) -> list[str]:
         for base in HEADLINE_METHODS:
             finals, firsts = [], []
             for m in sorted({r.method for r in runs if base_of(r.method) == base}):
-                v = f" ({m[len(base) + 2:-1]})" if m != base else ""
+                v = f" ({_short_keys(m[len(base) + 2:-1])})" if m != base else ""
                 finals.append(_final_cell([r for r in runs if r.method == m], several) + v)
                 e = to_x[(env, m)]
                 reached = f" ({e.reached} of {len(e.per_seed)} seeds reached)" if 0 < e.reached < len(e.per_seed) else ""
