@@ -1,10 +1,11 @@
 """How a plan moves the target, and what the learner made of its states: the weld-plan diagnostic.
 
 For each train run folder given (one that keeps its `plan.npz` and `plan_states.csv`), counts the plan
-steps in which the target moves towards the hand's side (a pull: d(target) . (target - hand) < 0, which
-the weld model allows and pushing cannot do), the target's lowest y (how near the table's near edge the
-plan drags it), and the mean of the run's last per-state success estimates over the states each step
-starts from, pulled or not. Prints one JSON object per run.
+steps in which the target moves towards the hand's side (d(target) . (target - hand) < 0, measured from
+the hand's centre: a heuristic for a pull, which the weld model allows and pushing cannot do; a push
+off-centre, e.g. with a finger beside the target, can count too), the target's lowest y (how near the
+table's near edge the plan drags it), and the mean of the run's last per-state success estimates over
+the states each step starts from, pulled or not. Prints one JSON object per run.
 
     python benchmarks/plan_pulls.py benchmarks/results/env1_s0/{leaper,weld} benchmarks/results/env2_s0/{leaper,weld}
 """
@@ -34,16 +35,23 @@ def summary(run: Path) -> dict:
     states = Plan.load(run / "plan.npz").states.reshape(-1, 4, 3)
     rows = list(csv.DictReader((run / "plan_states.csv").open()))
     last = max(int(r["episodes"]) for r in rows)
-    estimate = np.array([float(r["success_estimate"]) for r in rows if int(r["episodes"]) == last])
+    estimate = np.full(len(states), np.nan)
+    for r in rows:
+        if int(r["episodes"]) == last:
+            estimate[int(r["state"])] = float(r["success_estimate"])
     p = pulls(states)
     pulled = np.nan_to_num(p) > 0
+
+    def mean(x):  # None (JSON null) for no states
+        return round(float(np.nanmean(x)), 3) if len(x) and not np.all(np.isnan(x)) else None
+
     return {
         "run": str(run), "plan_states": len(states), "steps_moving_target": int((~np.isnan(p)).sum()),
         "steps_pulling_target": int(pulled.sum()), "target_min_y_m": round(float(states[:, 1, 1].min()), 3),
         "at_episodes": last,
-        "success_estimate_from_pulled": round(float(estimate[:-1][pulled].mean()), 3) if pulled.any() else None,
-        "success_estimate_from_others": round(float(estimate[:-1][~pulled].mean()), 3),
-        "success_estimate_all": round(float(estimate.mean()), 3),
+        "success_estimate_from_pulled": mean(estimate[:-1][pulled]),
+        "success_estimate_from_others": mean(estimate[:-1][~pulled]),
+        "success_estimate_all": mean(estimate),
     }
 
 

@@ -10,6 +10,7 @@ with the paper's figures (PNG and SVG) and tables. Examples:
 from __future__ import annotations
 
 import argparse
+import shutil
 import sys
 
 from leaper.errors import LeaperError
@@ -38,21 +39,40 @@ def main(argv: list[str]) -> None:
     out = Path(args.out) if args.out else Path(args.paths[0]) / "report"
     command = "leaper report " + " ".join(argv)
     try:
-        # Every --into file is checked before anything is written, so a bad one leaves all of them (and the report) as they were.
-        texts = {}
-        for f in map(Path, args.into):
-            if not f.is_file():
-                raise LeaperError(f"--into {f}: no such file; give an existing Markdown file with a headline block")
-            texts[f] = replace_headline_block(f.read_text(), ["(check)"], command, where=f"--into {f}")
-        md, headline = build_report(args.paths, out, args.threshold)
-        if texts and not headline:
-            raise LeaperError(f"--into: no completed train runs under {', '.join(args.paths)}, so no headline table to write")
-        for f in texts:
-            tmp = f.with_name(f".{f.name}.tmp")
-            tmp.write_text(replace_headline_block(f.read_text(), headline, command, where=f"--into {f}"))
-            tmp.replace(f)  # atomic: a reader sees the old file or the new one
-            print(f"headline: {f}")
+        md = _report_into(args, out, command, build_report, replace_headline_block)
     except LeaperError as exc:
         print(f"leaper report: error: {exc}", file=sys.stderr)
         sys.exit(exc.exit_code)
     print(f"report: {md}")
+
+
+def _report_into(args, out, command, build_report, replace_headline_block):
+    """The report, then its headline into every --into file. The files and the runs are checked before
+    anything is written; the files are written beside their targets and renamed over them only once all
+    are written (each rename atomic), so a failure leaves every --into file as it was."""
+    from pathlib import Path
+
+    targets, pending = {}, []
+    try:
+        for f in map(Path, args.into):
+            if not f.is_file():
+                raise LeaperError(f"--into {f}: no such file; give an existing Markdown file with a headline block")
+            target = f.resolve()  # a symlinked README stays a symlink: its target is rewritten
+            replace_headline_block(target.read_text(), ["(check)"], command, where=f"--into {f}")
+            targets[f] = target
+        md, headline = build_report(args.paths, out, args.threshold, need_headline=bool(targets))
+        for f, target in targets.items():
+            tmp = target.with_name(f".{target.name}.leaper-report.tmp")
+            pending.append(tmp)
+            tmp.write_text(replace_headline_block(target.read_text(), headline, command, where=f"--into {f}"))
+            shutil.copymode(target, tmp)
+        for (f, target), tmp in zip(targets.items(), pending):
+            tmp.replace(target)
+            print(f"headline: {f}")
+        return md
+    except OSError as exc:
+        raise LeaperError(f"--into: cannot read or write {exc.filename}: {exc.strerror}") from None
+    finally:
+        for tmp in pending:  # what is left of a write that failed (a renamed one is gone already)
+            if tmp.is_file() and not tmp.is_symlink():
+                tmp.unlink()

@@ -20,6 +20,8 @@ from leaper.cli.common import INFO_FLAGS
 from leaper.errors import ArtifactError, ConfigError
 
 RESUMED_CONFIG = "resumed_run"
+# The config groups of `leaper train` (conf/<group>/): a resumed run keeps the options it composed.
+CONFIG_GROUPS = ("env", "planner", "reset", "agent", "method")
 
 
 def _overrides(argv: list[str]):
@@ -74,19 +76,35 @@ def resume_argv(argv: list[str]) -> list[str]:
         if key.startswith("hydra") and key != "hydra.run.dir":
             continue
         node = OmegaConf.select(saved, key.lstrip("+~"), default=None)
-        if "." not in key and OmegaConf.is_dict(node):  # env=env2, reset=her: a config group
+        if "." not in key and (OmegaConf.is_dict(node) or key in CONFIG_GROUPS):  # env=env2, reset=her, method=...: a config group
             raise ConfigError(f"{o.input_line}: a resumed run keeps its config groups ({key} is one); override single keys "
                               f"(e.g. train.episodes=...) or start a new run")
         if key != "hydra.run.dir":
             kept.append(o.input_line)
     folder = Path(tempfile.mkdtemp(prefix="leaper-resume-"))
     atexit.register(shutil.rmtree, folder, ignore_errors=True)
-    shutil.copyfile(config, folder / f"{RESUMED_CONFIG}.yaml")
+    # The copy gains the keys the schema has and the saved config lacks (a run saved before they existed), at
+    # their defaults, so that an override of one (agent.n_step=3) is an override and not an unknown key.
+    OmegaConf.save(with_new_keys(saved), folder / f"{RESUMED_CONFIG}.yaml")
     k = 1 + max((k for k, _ in resume_folders(run)), default=0)
     new = ["--config-dir", str(folder), "--config-name", RESUMED_CONFIG, f"hydra.run.dir={run}",
            f"hydra.output_subdir=.hydra/resume-{k}", "hydra.job.name=train", *kept]
     report_changes(run, config, new)
     return new
+
+
+def with_new_keys(saved):
+    """The saved config plus every key of today's TrainCommand it lacks, at its default (nothing else changes)."""
+    from omegaconf import OmegaConf
+
+    from leaper.config import TrainCommand, flatten
+
+    out = saved.copy()
+    for key, value in flatten(asdict(TrainCommand())).items():
+        top = key.split(".", 1)[0]
+        if top != "env" and OmegaConf.select(out, key, default="__missing__") == "__missing__":  # a scene's keys are the scene's
+            OmegaConf.update(out, key, value, force_add=True)
+    return out
 
 
 def report_changes(run: Path, config: Path, argv: list[str]) -> None:

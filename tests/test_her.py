@@ -159,7 +159,7 @@ def test_a_one_step_buffer_samples_what_it_always_did():
 
 def test_an_n_step_window_stops_at_a_termination_and_keeps_it():
     rollout = tagged_rollout()
-    rollout["next", "terminated"][0, 2] = True  # env 0 really ends at step 2 (the rest of its chunk is unused here)
+    rollout["next", "terminated"][0, 2] = True  # env 0 really ends at step 2: HER's episode cache ends the episode there
     buf = make_her_buffer(reward, capacity=1000, batch_size=4000, k=4, n_step=4, gamma=0.9)
     buf.extend(episode_boundaries(rollout))
     batch = buf.sample()

@@ -45,7 +45,8 @@ def sweep(tmp_path):
         make_run(root / f"{k}_alpha={alpha},seed={seed}", "train", cfg,
                  {"metrics.csv": metrics_csv(succ), "eval.json": eval_json("env1", "policy", succ[-1])},
                  wall_s=60.0 * (1 + seed), machine={"host": "box", "cpus": 2, "processor": "x86_64"})
-    cfg = {"env": {"name": "env1"}, "reset": {"alpha": 0.5}, "planner": {"contact": "weld"}, "seed": 0}
+    cfg = {"env": {"name": "env1"}, "reset": {"alpha": 0.5}, "planner": {"contact": "weld"}, "seed": 0,
+           "train": {"episodes": 400, "num_envs": 4, "updates_per_cycle": 40}}
     make_run(root / "4_weld", "train", cfg, {"metrics.csv": metrics_csv([0.0, 0.8, 0.9, 0.95]), "eval.json": eval_json("env1", "policy", 0.95)})
     make_run(root / "5_killed", "train", cfg, {"metrics.csv": metrics_csv([0.1])}, status="running")
     for k, (ctrl, rate) in enumerate([("open_loop", 0.1), ("ilqr", 0.5), ("policy", 0.97)]):
@@ -89,8 +90,8 @@ def test_runs_of_different_settings_are_labelled_apart_and_never_averaged(tmp_pa
              {"metrics.csv": metrics_csv([0.0, 0.1]), "eval.json": eval_json("env2", "policy", 0.1)})
     methods = {r.path.name: r.method for r in find_runs([tmp_path])}
     assert methods == {"a": "QS LeaPER [agent.action_l2=1.0, reset.plan=planner]", "b": "QS LeaPER [agent.action_l2=1.0, reset.plan=planner]",
-                       "c": "QS LeaPER [agent.action_l2=0.05, reset.plan=53 steps]", "d": "HER [agent.action_l2=0.05]",
-                       "e": "QS LeaPER [reset.plan=planner]"}
+                       # e predates agent.*: runs at today's default (0.05) are not labelled with it, others are
+                       "c": "QS LeaPER [reset.plan=53 steps]", "d": "HER", "e": "QS LeaPER [reset.plan=planner]"}
     curves = {c.method: c.seeds for c in agg.learning_curves(find_runs([tmp_path]))}
     assert curves["QS LeaPER [agent.action_l2=1.0, reset.plan=planner]"] == 2 and len(curves) == 4
 
@@ -214,3 +215,35 @@ def test_where_the_plan_came_from_names_a_variant_only_within_a_method(tmp_path)
     methods = {r.path.name: r.method for r in find_runs([tmp_path])}
     assert methods["qs"] == "QS LeaPER [reset.plan=134 steps]" and methods["qs_own"] == "QS LeaPER [reset.plan=planner]"
     assert methods["weld"] == "Weld LeaPER"
+
+
+def test_a_run_that_sets_a_key_older_runs_lack_is_told_apart_from_them(tmp_path):
+    """Runs from before agent.n_step existed behaved as n_step=1: a new n_step=1 run joins them, n_step=3 does not."""
+    def her(name, **agent):
+        cfg = {"env": {"name": "env1"}, "reset": {"alpha": 0.0}, "seed": 0, "agent": {"action_l2": 0.05, **agent}}
+        make_run(tmp_path / name, "train", cfg, {"metrics.csv": metrics_csv([0.5]), "eval.json": eval_json("env1", "policy", 0.5)})
+
+    her("old")
+    her("new_default", n_step=1)
+    her("new_n3", n_step=3)
+    methods = {r.path.name: r.method for r in find_runs([tmp_path])}
+    assert methods == {"old": "HER", "new_default": "HER", "new_n3": "HER [agent.n_step=3]"}
+
+
+def test_into_refuses_before_writing_when_there_is_no_table_or_a_file_cannot_be_written(sweep, tmp_path):
+    evals_only = sweep / "evals"
+    readme = tmp_path / "README.md"
+    block = "<!-- leaper report headline -->\n<!-- end leaper report headline -->\n"
+    readme.write_text(block)
+    r = subprocess.run([sys.executable, "-m", "leaper.cli.main", "report", str(evals_only), "--into", str(readme)],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and "no completed train runs" in r.stderr and not (evals_only / "report").exists()
+    other = tmp_path / "other"
+    other.mkdir()
+    (other / "x.md").write_text(block)
+    (other / ".x.md.leaper-report.tmp").mkdir()  # where its new text would be written: a folder, so the write fails
+    r = subprocess.run([sys.executable, "-m", "leaper.cli.main", "report", str(sweep), "--into", str(readme),
+                        "--into", str(other / "x.md")], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "cannot read or write" in r.stderr
+    assert readme.read_text() == block and (other / "x.md").read_text() == block  # the first file was not rewritten either
+    assert not list(tmp_path.glob(".*.leaper-report.tmp"))  # the first file's new text was not left behind

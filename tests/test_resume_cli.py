@@ -49,3 +49,28 @@ def test_resume_restores_the_saved_config_and_applies_only_new_overrides(tmp_pat
     assert "env=env2: a resumed run keeps its config groups" in line
     line = one_line_error(leaper(["train", "train.resume=true", f"hydra.run.dir={tmp_path / 'nothing'}"], tmp_path))
     assert "checkpoints/last.pt does not exist" in line
+
+
+def test_a_run_saved_before_a_key_existed_resumes_with_it_at_its_default_or_overridden(tmp_path, capsys):
+    """benchmarks/results/env1_s0/her ran before agent.n_step existed: its saved config lacks the key."""
+    import shutil
+    from pathlib import Path
+
+    import pytest
+
+    from leaper.cli.common import typed_jobs
+    from leaper.cli.resume import resume_argv
+    from leaper.config import TrainCommand
+    from leaper.errors import ConfigError
+
+    run = tmp_path / "old"
+    shutil.copytree(Path(__file__).parents[1] / "benchmarks" / "results" / "env1_s0" / "her" / ".hydra", run / ".hydra")
+    assert "n_step" not in (run / ".hydra" / "config.yaml").read_text()
+    (run / "checkpoints").mkdir()
+    (run / "checkpoints" / "last.pt").write_bytes(b"")  # only its presence is checked before composing
+    cfg = typed_jobs("train", TrainCommand, resume_argv(["train.resume=true", f"hydra.run.dir={run}"]))[0]
+    assert cfg.agent.n_step == 1 and cfg.reset.alpha == 0.0 and "no setting changed" in capsys.readouterr().err
+    cfg = typed_jobs("train", TrainCommand, resume_argv(["train.resume=true", f"hydra.run.dir={run}", "agent.n_step=3"]))[0]
+    assert cfg.agent.n_step == 3 and "changed: agent.n_step 1 -> 3" in capsys.readouterr().err
+    with pytest.raises(ConfigError, match="method=weld_leaper: a resumed run keeps its config groups"):
+        resume_argv(["train.resume=true", f"hydra.run.dir={run}", "method=weld_leaper"])

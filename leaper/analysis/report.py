@@ -267,12 +267,16 @@ def settings_lines(train: list[Run], evals: list[Run]) -> list[str]:
     return lines
 
 
-def build_report(paths: list[str | Path], out: str | Path, threshold: float = 0.8) -> tuple[Path, list[str]]:
-    """Write the report folder; return its report.md and the headline table's lines (empty without train runs)."""
+def build_report(paths: list[str | Path], out: str | Path, threshold: float = 0.8,
+                 need_headline: bool = False) -> tuple[Path, list[str]]:
+    """Write the report folder; return its report.md and the headline table's lines (empty without train runs;
+    with `need_headline`, no completed train run is an error raised before anything is written)."""
     runs = find_runs(paths)
     if not runs:
         raise ArtifactError(f"no run folders (with .hydra/config.yaml) under {', '.join(map(str, paths))}")
     train = [r for r in runs if r.ok and r.command == "train"]
+    if need_headline and not train:
+        raise ArtifactError(f"--into: no completed train runs under {', '.join(map(str, paths))}, so no headline table to write")
     headline = headline_lines(train, threshold) if train else []
     out = Path(out)
     tmp = Path(tempfile.mkdtemp(prefix=".report.", dir=out.parent if out.parent.exists() else None))

@@ -150,7 +150,7 @@ class Run:
                 continue
             if (self.is_her and (key.startswith(("reset.", "planner.")))) or (given_plan and key.startswith("planner.")):
                 continue
-            out[key] = self._plan_label() if key == "reset.plan" else str(value)
+            out[key] = self._plan_label() if key == "reset.plan" else setting_text(value)
         return out
 
     def _plan_label(self) -> str:
@@ -226,20 +226,52 @@ def find_runs(paths: list[str | Path]) -> list[Run]:
     return runs
 
 
+def setting_text(value) -> str:
+    """A setting as labels compare it; numbers inside lists as floats (a scene's `0` and `0.0` are one value)."""
+    def floats(v):
+        return [floats(x) for x in v] if isinstance(v, list) else float(v) if isinstance(v, int) and not isinstance(v, bool) else v
+    return str(floats(value)) if isinstance(value, list) else str(value)
+
+
+def schema_defaults() -> dict[str, str]:
+    """Today's default of every train setting, as `settings()` writes values."""
+    from dataclasses import asdict
+
+    from leaper.config import TrainCommand
+
+    out = {k: setting_text(v) for k, v in flatten(asdict(TrainCommand())).items()}
+    out["reset.plan"] = "planner"  # as Run._plan_label writes "no plan given"
+    return out
+
+
 def label_variants(runs: list[Run]) -> None:
-    """Set each train run's `variant`: its values of the settings that differ between train runs of its env."""
+    """Set each train run's `variant`: its values of the settings that differ between train runs of its env.
+
+    A key that some runs lack (they ran before it existed) varies if another run sets it to anything but
+    today's default; the runs at the default are then not labelled with it, so they stay with the older runs
+    (which behaved as the default does), and only the runs that set it otherwise are told apart."""
     by_env: dict[str, list[tuple[Run, dict[str, str]]]] = {}
     for run in runs:
         if run.command == "train":
             by_env.setdefault(run.env, []).append((run, run.settings()))
+    defaults = schema_defaults() if by_env else {}
     for group in by_env.values():
         keys = sorted({k for _, s in group for k in s})
-        varying = [k for k in keys if k not in PER_METHOD_KEYS and len({s[k] for _, s in group if k in s}) > 1]
+        saved = {id(r): set(flatten(r.config)) for r, _ in group}  # what each run's config has at all
+        # (settings() also leaves out what a run ignores, e.g. reset.* of HER: that is not "lacking")
+        lacking = {k for k in keys if any(k not in saved[id(r)] for r, _ in group)}
+
+        def varies(k, rows):
+            values = {s[k] for _, s in rows if k in s}
+            return len(values) > 1 or (any(k not in saved[id(r)] for r, _ in rows) and bool(values - {defaults.get(k)}))
+
+        varying = [k for k in keys if k not in PER_METHOD_KEYS and varies(k, group)]
         for run, s in group:
             # Where the plan came from differs between contact models by construction (each has its own plan),
             # so it names a variant only among runs of the same method.
-            own = [k for k in PER_METHOD_KEYS if len({t[k] for r, t in group if k in t and r.base_method == run.base_method}) > 1]
-            run.variant = ", ".join(f"{k}={s[k]}" for k in sorted(varying + own) if k in s)
+            own = [k for k in PER_METHOD_KEYS if varies(k, [(r, t) for r, t in group if r.base_method == run.base_method])]
+            run.variant = ", ".join(f"{k}={s[k]}" for k in sorted(varying + own)
+                                    if k in s and not (k in lacking and s[k] == defaults.get(k)))
 
 
 def natural_key(text: str) -> list:

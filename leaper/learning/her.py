@@ -91,19 +91,19 @@ class NStepHERReplayBuffer(WrapSafeHERReplayBuffer):
         reward = data.get(self.reward_key).clone()
         steps = torch.ones_like(idx)
         last = idx.clone()
-        # A window grows while it is inside its episode and its last step did not terminate (a true end: no
-        # bootstrap past it); time limits are truncations and the episode's last transition ends the window.
-        grow = ~data.get(("next", "terminated")).view(-1) & (idx < ep_end)
+        # A window grows while it is inside its episode. HER's episode cache ends an episode at `done` or
+        # `terminated`, so a true end (no bootstrap past it) and a time limit both close the window.
+        grow = idx < ep_end
         for k in range(1, self.n_step):
             if not grow.any():
                 break
             j = torch.where(grow, idx + k, last)
-            step = self._storage.get(j).select(("next", "achieved_goal"), ("next", "terminated"))
+            step = self._storage.get(j).select(("next", "achieved_goal"))
             step.set(self.goal_key, goal)  # the sampled (maybe relabelled) goal, for every step of the window
             reward += grow.view(-1, 1) * (self.gamma ** k) * self.reward_fn(step)
             steps += grow.long()
             last = j
-            grow = grow & ~step.get(("next", "terminated")).view(-1) & (idx + k < ep_end)
+            grow = grow & (idx + k < ep_end)
         tail = self._storage.get(last)
         with data.unlock_():
             data.set_(self.reward_key, reward)
