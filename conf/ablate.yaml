@@ -21,7 +21,7 @@ hydra:
   help:
     header: |-
       leaper ablate: the CartPole study: reset mixtures of S, U and O, and KL curves.
-      Overrides: key=value (see Config below); groups: group=option.
+      Overrides: key=value (see Config below); groups: group=option (base_* are the typed schemas the options extend, not choices).
     footer: |-
       Examples:
         leaper ablate                                  # all three panels, default budget
