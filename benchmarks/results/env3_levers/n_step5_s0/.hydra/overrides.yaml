@@ -1,0 +1,8 @@
+- env=env3
+- reset.plan=/work/runs-3fb925d/outputs/plan_env3_qs/plan.npz
+- reset.plan_sampling=uniform
+- seed=0
+- train.torch_threads=1
+- progress=false
+- agent.n_step=5
+- train.episodes=1500
