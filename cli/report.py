@@ -27,8 +27,6 @@ def main(argv: list[str]) -> None:
     args = ap.parse_args(argv)
     from pathlib import Path
 
-    from leaper.analysis.report import build_report, replace_headline_block
-
     for p in args.paths:
         if not Path(p).is_dir():
             print(f"leaper report: error: {p} is not a folder; give run or sweep folders", file=sys.stderr)
@@ -39,18 +37,20 @@ def main(argv: list[str]) -> None:
     out = Path(args.out) if args.out else Path(args.paths[0]) / "report"
     command = "leaper report " + " ".join(argv)
     try:
-        md = _report_into(args, out, command, build_report, replace_headline_block)
+        md = _report_into(args, out, command)
     except LeaperError as exc:
         print(f"leaper report: error: {exc}", file=sys.stderr)
         sys.exit(exc.exit_code)
     print(f"report: {md}")
 
 
-def _report_into(args, out, command, build_report, replace_headline_block):
+def _report_into(args, out, command: str):
     """The report, then its headline into every --into file. The files and the runs are checked before
     anything is written; the files are written beside their targets and renamed over them only once all
     are written (each rename atomic), so a failure leaves every --into file as it was."""
     from pathlib import Path
+
+    from leaper.analysis.report import build_report, replace_headline_block
 
     targets, pending = {}, []
     try:
@@ -58,15 +58,16 @@ def _report_into(args, out, command, build_report, replace_headline_block):
             if not f.is_file():
                 raise LeaperError(f"--into {f}: no such file; give an existing Markdown file with a headline block")
             target = f.resolve()  # a symlinked README stays a symlink: its target is rewritten
-            replace_headline_block(target.read_text(), ["(check)"], command, where=f"--into {f}")
-            targets[f] = target
+            text = target.read_text()
+            replace_headline_block(text, [], command, where=f"--into {f}")  # its markers, checked now
+            targets[f] = target, text
         md, headline = build_report(args.paths, out, args.threshold, need_headline=bool(targets))
-        for f, target in targets.items():
+        for f, (target, text) in targets.items():
             tmp = target.with_name(f".{target.name}.leaper-report.tmp")
             pending.append(tmp)
-            tmp.write_text(replace_headline_block(target.read_text(), headline, command, where=f"--into {f}"))
+            tmp.write_text(replace_headline_block(text, headline, command, where=f"--into {f}"))
             shutil.copymode(target, tmp)
-        for (f, target), tmp in zip(targets.items(), pending):
+        for (f, (target, _)), tmp in zip(targets.items(), pending):
             tmp.replace(target)
             print(f"headline: {f}")
         return md

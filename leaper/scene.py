@@ -222,16 +222,16 @@ def scene_hash(config: EnvConfig | dict[str, Any]) -> str:
     """12 hex digits of a SHA-256 over the geometry and task of an env config (an `EnvConfig` or its asdict)."""
     data = asdict(config) if is_dataclass(config) else dict(config)
     part = {k: data.get(k) if keys is None else {f: (data.get(k) or {}).get(f) for f in keys} for k, keys in SCENE_KEYS.items()}
-    text = json.dumps(_floats(part), sort_keys=True, separators=(",", ":"))
+    text = json.dumps(as_floats(part), sort_keys=True, separators=(",", ":"))
     return hashlib.sha256(text.encode()).hexdigest()[:12]
 
 
-def _floats(x):
+def as_floats(x):
     """Numbers as rounded floats, so 1 and 1.0 (YAML ints, typed floats) hash alike."""
     if isinstance(x, dict):
-        return {k: _floats(v) for k, v in x.items()}
+        return {k: as_floats(v) for k, v in x.items()}
     if isinstance(x, (list, tuple)):
-        return [_floats(v) for v in x]
+        return [as_floats(v) for v in x]
     if isinstance(x, (int, float)) and not isinstance(x, bool):
         return round(float(x), 9)
     return x

@@ -18,7 +18,7 @@ import numpy as np
 from leaper.analysis import aggregate as agg
 from leaper.analysis.runs import Run, base_of, display_path, find_runs, natural_key
 from leaper.errors import ArtifactError
-from leaper.stats import mean_ci, wilson_interval
+from leaper.stats import mean_ci
 
 METHOD_ORDER = ["HER", "Weld LeaPER", "QS LeaPER", "Dynamic LeaPER"]
 CONTROLLER_COLUMNS = [("open_loop", "Open-Loop"), ("ilqr", "iLQR"), ("policy", "LeaPER")]
@@ -159,11 +159,9 @@ def _final_cell(runs: list[Run], name_seed: bool = False) -> str:
     over its episodes (`name_seed`: and says which seed); several seeds their mean with a 90 % Student-t
     interval over seeds."""
     if len(runs) == 1:
-        e = runs[0].json("eval.json")
-        n = int(e["episodes"])
-        k = int(round(float(e["success_rate"]) * n))
-        lo, hi = wilson_interval(k, n, 0.90)
-        return f"{k / n:.2f} [{lo:.2f}, {hi:.2f}]" + (f" (seed {runs[0].seed})" if name_seed else "")
+        (cell,) = agg.success_table(runs).values()  # its final eval.json's episodes, as the controllers' table pools them
+        lo, hi = cell.ci90
+        return f"{cell.rate:.2f} [{lo:.2f}, {hi:.2f}]" + (f" (seed {runs[0].seed})" if name_seed else "")
     mean, lo, hi = mean_ci(np.array([[agg.final_success(r)] for r in runs]))
     return f"{mean[0]:.2f} [{max(lo[0], 0):.2f}, {min(hi[0], 1):.2f}] (mean of {len(runs)} seeds)"
 

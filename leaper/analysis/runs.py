@@ -227,10 +227,11 @@ def find_runs(paths: list[str | Path]) -> list[Run]:
 
 
 def setting_text(value) -> str:
-    """A setting as labels compare it; numbers inside lists as floats (a scene's `0` and `0.0` are one value)."""
-    def floats(v):
-        return [floats(x) for x in v] if isinstance(v, list) else float(v) if isinstance(v, int) and not isinstance(v, bool) else v
-    return str(floats(value)) if isinstance(value, list) else str(value)
+    """A setting as labels compare it; numbers inside lists as floats, as the scene hash reads them (a scene's
+    `0` and `0.0` are one value)."""
+    from leaper.scene import as_floats
+
+    return str(as_floats(value)) if isinstance(value, list) else str(value)
 
 
 def schema_defaults() -> dict[str, str]:
