@@ -186,6 +186,36 @@ def prevalidate(config_name: str, schema: type, argv: list[str], check: Callable
     return jobs
 
 
+def config_groups_help() -> str:
+    """`--help`'s list of config groups: Hydra's own ($APP_CONFIG_GROUPS) less what is not a choice.
+
+    Hydra lists every entry of a group, and ours also hold the typed schemas the options extend
+    (`base_*`, registered with the ConfigStore) and the settings every command shares (`common/`);
+    neither is meant for `group=option`; nor are the groups of other commands (all share one
+    search path), so only the groups of this command's defaults list are shown. The options come
+    from the running Hydra, so a user's `--config-dir` scenes are listed; `*` marks this command
+    line's choice.
+    """
+    from hydra.core.global_hydra import GlobalHydra
+    from hydra.core.hydra_config import HydraConfig
+
+    hydra = GlobalHydra.instance().hydra
+    choices = HydraConfig.get().runtime.choices if HydraConfig.initialized() else {}
+    lines = []
+    for group in sorted(hydra.list_all_config_groups()):
+        if group not in choices or group == "hydra" or group.startswith(("hydra/", "common")):
+            continue
+        options = [o for o in sorted(hydra.config_loader.get_group_options(group)) if not o.startswith("base_")]
+        lines.append(f"{group}: " + ", ".join(o + ("*" if choices.get(group) == o else "") for o in options))
+    return "\n".join(lines)
+
+
+def _register_resolvers() -> None:
+    from omegaconf import OmegaConf
+
+    OmegaConf.register_new_resolver("leaper_config_groups", config_groups_help, replace=True)
+
+
 def machine() -> dict[str, Any]:
     """Where a run ran, so a report can say which machine each number came from."""
     import platform
@@ -263,6 +293,7 @@ def hydra_command(command: str, schema: type, work: Callable[[Any, Path], Any],
         except LeaperError as exc:
             fail(command, exc)
         sys.argv = [f"leaper {command}", *argv]
+        _register_resolvers()
         _app()
 
     return main

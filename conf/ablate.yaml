@@ -21,7 +21,7 @@ hydra:
   help:
     header: |-
       leaper ablate: the CartPole study: reset mixtures of S, U and O, and KL curves.
-      Overrides: key=value (see Config below); groups: group=option (base_* are the typed schemas the options extend, not choices).
+      Overrides: key=value (see Config below); groups: group=option.
     footer: |-
       Examples:
         leaper ablate                                  # all three panels, default budget

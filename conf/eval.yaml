@@ -13,7 +13,7 @@ hydra:
   help:
     header: |-
       leaper eval: success rate of a controller (policy, open-loop plan, iLQR tracking) under randomised physics.
-      Overrides: key=value (see Config below); groups: group=option (base_* are the typed schemas the options extend, not choices).
+      Overrides: key=value (see Config below); groups: group=option.
     footer: |-
       Examples:
         leaper eval controller=policy checkpoint=outputs/train/<date>/<time>

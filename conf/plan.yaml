@@ -12,7 +12,7 @@ hydra:
   help:
     header: |-
       leaper plan: PC-RRT: OMPL kinodynamic planning through a 2-D pymunk physics model (quasistatic or weld contact).
-      Overrides: key=value (see Config below); groups: group=option (base_* are the typed schemas the options extend, not choices).
+      Overrides: key=value (see Config below); groups: group=option.
     footer: |-
       Examples:
         leaper plan env=env2 planner.contact=weld seed=3

@@ -15,7 +15,7 @@ hydra:
   help:
     header: |-
       leaper train: DDPG + HER in MuJoCo with planned episodic resets (LeaPER, Algorithm 1 of the paper).
-      Overrides: key=value (see Config below); groups: group=option (base_* are the typed schemas the options extend, not choices).
+      Overrides: key=value (see Config below); groups: group=option.
     footer: |-
       Examples:
         leaper train                                   # LeaPER (alpha 0.5) on Env 1, 5000 episodes

@@ -30,7 +30,20 @@ def test_command_help_shows_its_config_groups(tmp_path, cmd):
     assert "Configuration groups" in r.stdout
     if cmd != "ablate":
         groups = dict(ln.split(": ", 1) for ln in r.stdout.split("== Config ==")[0].splitlines() if ": " in ln)
-        assert {"env1", "env2", "env3"} <= set(groups["env"].split(", "))
+        assert {"env1", "env2", "env3"} <= {o.rstrip("*") for o in groups["env"].split(", ")}
+    listed = r.stdout.split("== Config ==")[0]
+    assert "base_" not in listed and "common:" not in listed  # schemas and shared settings are not choices
+    assert ("controller: " in listed) == (cmd == "eval")  # only the command's own groups
+
+
+def test_command_help_marks_the_chosen_options_and_lists_a_users_scenes(tmp_path):
+    (tmp_path / "env").mkdir()
+    (tmp_path / "env" / "mine.yaml").write_text("defaults: [base_scene, _self_]\nname: mine\n")
+    r = run(["train", "--config-dir", str(tmp_path), "env=env2", "method=her", "--help"], tmp_path)
+    assert r.returncode == 0, r.stderr
+    groups = dict(ln.split(": ", 1) for ln in r.stdout.split("== Config ==")[0].splitlines() if ": " in ln)
+    assert groups["env"].split(", ") == ["cartpole", "env1", "env2*", "env3", "mine"]
+    assert groups["method"] == "her*, qs_leaper, weld_leaper" and groups["reset"] == "her*, leaper"
 
 
 @pytest.mark.parametrize(
