@@ -26,7 +26,7 @@ def main(overrides: list[str]) -> dict:
     from leaper.ablation.optimal import optimal_state_distribution
     from leaper.ablation.study import kl_reference, plan_jobs
     from leaper.ablation.training import train_mixture
-    from leaper.cli.common import compose_typed
+    from leaper.compose import compose_typed
     from leaper.config import AblateCommand
     from leaper.envs.cartpole import CartPoleEnv
 

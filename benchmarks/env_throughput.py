@@ -23,7 +23,7 @@ import mujoco
 import numpy as np
 from mujoco import rollout
 
-from leaper.cli.common import compose_typed
+from leaper.compose import compose_typed
 from leaper.config import PlanCommand
 from leaper.envs.rearrangement import RearrangementEnv
 from leaper.scene import Scene

@@ -42,7 +42,8 @@ def main() -> None:
     ap.add_argument("--out", default=None, help="also write the JSON here")
     args = ap.parse_args()
 
-    from leaper.cli.common import compose_typed, machine
+    from leaper.cli.common import machine
+    from leaper.compose import compose_typed
     from leaper.config import EvalCommand
     from leaper.control.controllers import ILQRController, plan_horizon
     from leaper.control.ilqr import _errors, backward_pass, linearize_all

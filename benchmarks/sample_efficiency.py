@@ -36,7 +36,7 @@ def one_run(env: str, alpha: float, seed: int, max_episodes: int, threshold: flo
     import torch
 
     torch.set_num_threads(1)
-    from leaper.cli.common import compose_typed
+    from leaper.compose import compose_typed
     from leaper.config import TrainCommand
     from leaper.envs.rearrangement import RearrangementEnv
     from leaper.learning.reset import ResetDistribution

@@ -11,7 +11,7 @@ per seed and cycle, as `leaper train`). Variants, each round in turn:
   (train.seed_update=sequential; what agent.compile=true or agent.update=torchrl run);
 - `processes`: P single-seed processes started together (P = `--processes`, default the CPU count),
   one torch thread each, each timing its own cycles; their rates summed.
-Targets (the training-speed issue): on a CPU, K = 4 in one process >= 1.3 x processes; on a GPU,
+Targets: on a CPU, K = 4 in one process >= 1.3 x processes; on a GPU,
 stacked K = 16 >= 8 x stacked K = 1 (`--device cuda --seeds 16` measures both K's).
 
   OMP_NUM_THREADS=1 .venv/bin/python benchmarks/seed_batch_throughput.py --seeds 4 --threads 2

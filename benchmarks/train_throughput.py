@@ -254,7 +254,7 @@ def machine() -> dict:
 
 
 def real_training(episodes: int, threads: int, overrides: tuple[str, ...] = ()) -> dict:
-    from leaper.cli.common import compose_typed
+    from leaper.compose import compose_typed
     from leaper.config import TrainCommand
     from leaper.envs.rearrangement import RearrangementEnv
     from leaper.learning.reset import ResetDistribution

@@ -23,11 +23,12 @@ import numpy as np
 from leaper.ablation.config import AblationConfig
 from leaper.ablation.evaluation import KLReference
 from leaper.ablation.optimal import optimal_state_distribution, rollout_optimal_policy
-from leaper.ablation.study import COLUMNS, Job, kl_reference, make_figures, plan_jobs, setting_rows, summarise
+from leaper.ablation.study import COLUMNS, Job, kl_reference, plan_jobs, setting_rows, summarise
 from leaper.envs.cartpole import CartPoleConfig, CartPoleEnv
 from leaper.errors import ArtifactError
 from leaper.io import atomic_path, write_json_atomic, write_text_atomic
 from leaper.learning.config import AgentConfig
+from leaper.viz.ablation_plots import make_figures
 
 
 def write_csv_atomic(path: Path, rows: list[dict]) -> None:

@@ -50,7 +50,7 @@ def _report_into(args, out, command: str):
     are written (each rename atomic), so a failure leaves every --into file as it was."""
     from pathlib import Path
 
-    from leaper.analysis.report import build_report, replace_headline_block
+    from leaper.analysis.report import replace_headline_block
 
     targets, pending = {}, []
     try:
@@ -77,3 +77,32 @@ def _report_into(args, out, command: str):
         for tmp in pending:  # what is left of a write that failed (a renamed one is gone already)
             if tmp.is_file() and not tmp.is_symlink():
                 tmp.unlink()
+
+
+def build_report(paths, out, threshold: float = 0.8, need_headline: bool = False):
+    """Write the report folder `out`; return its report.md and the headline table's lines.
+
+    The folder is built beside `out` and renamed into place, so a failed report never leaves a
+    half-written one (and an existing report stays until the new one is complete).
+    """
+    import tempfile
+    from pathlib import Path
+
+    from leaper.analysis.report import compose_report
+    from leaper.viz.report_figures import draw
+
+    report = compose_report(paths, threshold, need_headline)
+    out = Path(out)
+    tmp = Path(tempfile.mkdtemp(prefix=".report.", dir=out.parent if out.parent.exists() else None))
+    try:
+        for figure in report.figures:
+            draw(figure, tmp)
+        (tmp / "report.md").write_text(report.markdown)
+        if out.exists():
+            shutil.rmtree(out)
+        out.parent.mkdir(parents=True, exist_ok=True)
+        shutil.move(str(tmp), str(out))
+    finally:
+        if tmp.exists():
+            shutil.rmtree(tmp, ignore_errors=True)
+    return out / "report.md", report.headline

@@ -246,7 +246,7 @@ def scene_config(scene: str | Path = "env1", overrides: Sequence[str] = ()) -> E
     import shutil
     import tempfile
 
-    from leaper.cli.common import compose_typed
+    from leaper.compose import compose_typed
 
     path = Path(scene)
     if path.suffix not in (".yaml", ".yml"):

@@ -10,7 +10,7 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 
 def load_env_config(name: str, overrides: list[str] | None = None):
-    from leaper.cli.common import compose_typed
+    from leaper.compose import compose_typed
     from leaper.config import PlanCommand
 
     return compose_typed("plan", PlanCommand, [f"env={name}", *(overrides or [])]).env

@@ -1,5 +1,5 @@
 """Artifacts that know what they are, and bad inputs refused through the installed `leaper` command:
-one line naming the problem and the fix, a non-zero exit, no run folder (DESIGN.md exit codes)."""
+one line naming the problem and the fix, a non-zero exit, no run folder (exit codes: leaper/errors.py)."""
 
 from __future__ import annotations
 
@@ -82,7 +82,7 @@ def test_bad_input_files_through_the_cli(tmp_path, files, args, expected):
 
 
 def test_one_knob_decides_randomised_physics_in_eval():
-    from leaper.cli.common import compose_typed
+    from leaper.compose import compose_typed
     from leaper.cli.eval import knob_notes
     from leaper.config import EvalCommand
 

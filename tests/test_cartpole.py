@@ -12,7 +12,7 @@ from leaper.errors import ConfigError, LeaperError
 
 @pytest.fixture(scope="module")
 def cfg():
-    from leaper.cli.common import compose_typed
+    from leaper.compose import compose_typed
     from leaper.config import AblateCommand
 
     return compose_typed("ablate", AblateCommand, []).env  # the shipped conf/env/cartpole.yaml

@@ -62,6 +62,15 @@ def test_checkpoint_is_loaded_weights_only(tmp_path):
     assert "weights_only=False will likely succeed, but it can result in arbitrary code execution; do it only if you got " \
            "the file from a trusted source" in msg
 
+    # ... and so does `leaper eval` given that file, in one line, exit 2, without running it either
+    r = subprocess.run([str(Path(sys.executable).with_name("leaper")), "eval", "controller=policy", f"checkpoint={path}",
+                        f"hydra.run.dir={tmp_path / 'run'}"], capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    assert r.returncode == 2 and not marker.exists(), r.stderr
+    line = r.stderr.strip()
+    assert "\n" not in line and line.startswith("leaper eval: error: ") and "unsafe checkpoint" in line
+    assert "do it only if you got the file from a trusted source" in line
+    assert not (tmp_path / "run").exists()
+
 
 def test_corrupt_and_mismatched_checkpoints_fail_with_one_line(tmp_path):
     trainer = reach_trainer(episodes=4)
@@ -113,7 +122,7 @@ def leaper_train(run_dir: Path, plan: Path, *extra: str, wait=True):
 
 
 def check_run_folder(run_dir: Path, out: str) -> None:
-    """The artifacts of a finished `leaper train` (DESIGN.md contracts)."""
+    """The artifacts of a finished `leaper train` (the run folder of docs/commands/train.md)."""
     import json
 
     from leaper.learning.policy import load_policy
@@ -206,7 +215,7 @@ def test_ctrl_c_and_sigterm_save_mark_interrupted_and_resume_to_the_uninterrupte
 
 
 def tiny_command(run_dir: Path, plan: Path, *extra: str):
-    from leaper.cli.common import compose_typed
+    from leaper.compose import compose_typed
     from leaper.config import TrainCommand
 
     return compose_typed("train", TrainCommand, [f"reset.plan={plan}", *TINY, *extra])

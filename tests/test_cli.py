@@ -8,7 +8,7 @@ from pathlib import Path
 
 import pytest
 
-LEAPER = [sys.executable, "-m", "leaper.cli.main"]
+LEAPER = [str(Path(sys.executable).with_name("leaper"))]  # the console script this environment installed
 
 
 def run(args, cwd, timeout=120):

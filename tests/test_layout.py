@@ -28,8 +28,14 @@ def test_no_library_module_imports_viz_or_the_commands():
         bad = {m for m in imported_modules(path) if m.startswith(("leaper.viz", "leaper.cli", "rerun", "mcap"))}
         if bad:
             offenders[str(path.relative_to(LIBRARY))] = sorted(bad)
-    allowed = {"config.py": ["leaper.cli.common"]}  # scene_config composes a scene file exactly as the CLI does
-    assert {k: v for k, v in offenders.items() if allowed.get(k) != v} == {}
+    assert offenders == {}
+
+
+def test_no_library_module_draws_figures():
+    """Figures are drawn by leaper.viz (report figures, the CartPole panels), called by the commands."""
+    drawing = {str(p.relative_to(LIBRARY)) for p in LIBRARY.rglob("*.py") if p.relative_to(LIBRARY).parts[0] != "viz"
+               and any(m.startswith("matplotlib") for m in imported_modules(p))}
+    assert drawing == set()
 
 
 def test_each_hydra_command_has_its_job_in_the_commands_layer():

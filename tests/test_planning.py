@@ -105,7 +105,7 @@ def test_cache_reuses_a_plan_and_plans_anew_when_scene_or_planner_change(scenes,
 
 
 def test_planner_kpiece_group_selects_kpiece_with_every_other_key_of_pcrrt():
-    from leaper.cli.common import compose_typed
+    from leaper.compose import compose_typed
     from leaper.config import PlanCommand
 
     kp = compose_typed("plan", PlanCommand, ["planner=kpiece", "planner.contact=weld"]).planner

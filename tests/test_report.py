@@ -1,4 +1,4 @@
-"""`leaper report` on run folders laid out as the commands write them (contract of DESIGN.md)."""
+"""`leaper report` on run folders laid out as the commands write them (the layout docs/commands/train.md, eval.md and plan.md describe)."""
 
 import json
 import subprocess
@@ -139,7 +139,7 @@ def test_report_of_nothing_is_an_error(tmp_path):
 
 def test_the_plan_frontier_is_reported_for_runs_that_record_it(tmp_path):
     """Runs with plan_frontier in metrics.csv get the frontier figure and its last value per method."""
-    from leaper.analysis.report import build_report
+    from leaper.cli.report import build_report
 
     for mode, fronts in (("uniform", [100, 95, 90]), ("frontier", [100, 70, 40])):
         for seed in (0, 1):
@@ -159,7 +159,7 @@ def test_the_plan_frontier_is_reported_for_runs_that_record_it(tmp_path):
 def test_a_resumed_run_is_reported_with_the_episodes_and_training_time_it_really_had(tmp_path):
     """train.resume=true train.episodes=N keeps the original .hydra/config.yaml (5000 episodes), and its
     run.json times only the last attempt: the settings table reads metrics.csv instead."""
-    from leaper.analysis.report import build_report
+    from leaper.cli.report import build_report
 
     cfg = {"env": {"name": "env1"}, "reset": {"alpha": 0.5, "plan": None}, "seed": 0,
            "train": {"episodes": 5000, "num_envs": 2, "updates_per_cycle": 40, "eval_every": 100, "eval_episodes": 20,

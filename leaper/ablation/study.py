@@ -18,7 +18,6 @@ KL reference. The run itself (processes, run folder, recording) is leaper/cli/ab
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
@@ -26,7 +25,6 @@ from leaper.ablation.config import AblationConfig
 from leaper.ablation.distributions import OptimalStates, kl_features
 from leaper.ablation.evaluation import KLReference
 from leaper.ablation.mixtures import PANELS, mixture_key
-from leaper.ablation.plots import plot_panel
 from leaper.envs.cartpole import CartPoleEnv
 
 COLUMNS = ("panel", "lambda", "ratio", "w_start", "w_uniform", "w_optimal", "seed",
@@ -93,10 +91,6 @@ def summarise(rows: list[dict], threshold: float = 0.8) -> list[dict]:
             f"episodes_to_{threshold:g}": reach,
         })
     return out
-
-
-def make_figures(rows: list[dict], run_dir: Path) -> list[Path]:
-    return [p for panel in sorted({r["panel"] for r in rows}) for p in plot_panel(rows, panel, run_dir / f"ablation_{panel}")]
 
 
 def kl_reference(optimal: OptimalStates, env: CartPoleEnv, cfg: AblationConfig, rng: np.random.Generator) -> KLReference:

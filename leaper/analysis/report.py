@@ -1,17 +1,18 @@
-"""`leaper report`: the paper's figures and tables from run and multirun folders.
+"""`leaper report`'s content: the paper's tables (Markdown) and what its figures show, from run folders.
 
-Writes into one output folder (built in a temporary folder and renamed into place, so a failed
-report never leaves a half-written one): `report.md`, `learning_curves.png/.svg`, `plan_frontier.png/.svg` (runs with a plan),
-`episodes_to_80.png/.svg`, and the tables inside report.md.
+`compose_report` returns the report's Markdown and the figures it links (`Figure`: a name and the
+aggregates to draw); the command (`leaper.cli.report`) draws them with `leaper.viz.report_figures`
+and writes the folder: `report.md`, `learning_curves.png/.svg`, `plan_frontier.png/.svg` (runs
+with a plan), `episodes_to_80.png/.svg`.
 """
 
 from __future__ import annotations
 
 import re
-import shutil
-import tempfile
 import time
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -29,91 +30,14 @@ HEADLINE_METHODS = ["HER", "QS LeaPER", "Weld LeaPER"]
 CONTACT_SHORT = {"HER": "HER", "QS LeaPER": "QS", "Weld LeaPER": "Weld", "Dynamic LeaPER": "Dynamic"}
 
 
-def _order(method: str) -> tuple[int, str]:
+def order_key(method: str) -> tuple[int, str]:
+    """Sort key of a method label: the paper's order, a variant with its method."""
     base = base_of(method)  # a variant ("QS LeaPER [agent.action_l2=0.05]") sorts with its method
     return (METHOD_ORDER.index(base) if base in METHOD_ORDER else len(METHOD_ORDER), method)
 
 
 def _eval_start(run: Run) -> str:
     return str(run.config.get("eval", {}).get("start", "S"))  # runs older than eval.start started from S
-
-
-def _save(fig, out: Path, name: str) -> list[str]:
-    files = []
-    for ext in ("png", "svg"):
-        fig.savefig(out / f"{name}.{ext}", dpi=120, bbox_inches="tight")
-        files.append(f"{name}.{ext}")
-    return files
-
-
-def plot_learning_curves(curves: list[agg.Curve], out: Path, name: str = "learning_curves",
-                         ylabel: str = "success rate (mean, 90 % CI)") -> list[str]:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    envs = sorted({c.env for c in curves})
-    # Each panel has its own methods (and variants), so each gets its own legend, below it.
-    entries = max(sum(c.env == env for c in curves) for env in envs)
-    fig, axes = plt.subplots(1, len(envs), figsize=(4.6 * len(envs), 3.4 + 0.2 * entries), squeeze=False)
-    for ax, env in zip(axes[0], envs):
-        variants: dict[str, int] = {}
-        for c in sorted((c for c in curves if c.env == env), key=lambda c: _order(c.method)):
-            # One colour per method in every panel (the paper's figure); a method's variants differ by line style.
-            colour, style = f"C{_order(c.method)[0]}", ["-", "--", ":", "-."][variants.setdefault(base_of(c.method), 0) % 4]
-            variants[base_of(c.method)] += 1
-            ax.plot(c.episodes, c.mean, color=colour, linestyle=style, label=f"{c.method} (n={c.seeds})")
-            ax.fill_between(c.episodes, np.clip(c.low, 0, 1), np.clip(c.high, 0, 1), color=colour, alpha=0.2)  # a rate's band: in [0, 1]
-        ax.set_title(env)
-        ax.set_xlabel("training episodes")
-        ax.set_ylim(-0.02, 1.02)
-        ax.grid(alpha=0.3)
-        ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.2), fontsize=7, frameon=False)
-    axes[0][0].set_ylabel(ylabel)
-    fig.tight_layout()
-    files = _save(fig, out, name)
-    plt.close(fig)
-    return files
-
-
-def plot_episodes_to_threshold(rows: list[agg.EpisodesToSuccess], out: Path, threshold: float) -> list[str]:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    envs = sorted({r.env for r in rows})
-    methods = sorted({r.method for r in rows}, key=_order)
-    width = 0.8 / max(1, len(methods))
-    labelled: dict[str, bool] = {}
-    # The learning curves' colours (one per method); a method's variants are paler, in the order they sort.
-    shade = {m: sum(base_of(n) == base_of(m) for n in methods[:k]) for k, m in enumerate(methods)}
-    fig, ax = plt.subplots(figsize=(1.8 + 1.6 * len(envs), 3.4 + 0.2 * len(methods)))
-    for k, method in enumerate(methods):
-        for i, env in enumerate(envs):
-            r = next((r for r in rows if r.env == env and r.method == method), None)
-            if r is None:
-                continue
-            med, lo, hi = r.percentile(50), r.percentile(20), r.percentile(80)
-            x = i + (k - (len(methods) - 1) / 2) * width
-            # A median that was never reached is drawn hatched up to the runs' budget, labelled "> budget".
-            shown = med if np.isfinite(med) else r.budget
-            ax.bar(x, shown, width, color=f"C{_order(method)[0]}", alpha=1.0 / (1 + shade[method]),
-                   label=method if not labelled.get(method) else None,
-                   hatch=None if np.isfinite(med) else "//")
-            labelled[method] = True
-            if not np.isfinite(med):
-                ax.text(x, shown, f"> {r.budget:.0f}", ha="center", va="bottom", fontsize=7, rotation=90)
-            if np.isfinite(lo):
-                ax.errorbar(x, shown, yerr=[[shown - lo], [(hi if np.isfinite(hi) else r.budget) - shown]], color="k", capsize=3)
-    ax.set_xticks(range(len(envs)), envs)
-    ax.set_ylabel(f"episodes to {threshold:.0%} success\n(median, 20th-80th pct.; hatched: not reached)")
-    ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.12), fontsize=7, frameon=False)  # below: never over a bar
-    ax.grid(axis="y", alpha=0.3)
-    files = _save(fig, out, f"episodes_to_{int(threshold * 100)}")
-    plt.close(fig)
-    return files
 
 
 def _fmt_eps(v: float) -> str:
@@ -242,7 +166,7 @@ def settings_lines(train: list[Run], evals: list[Run]) -> list[str]:
         groups: dict[tuple[str, str], list[Run]] = {}
         for r in train:
             groups.setdefault((r.env, r.method), []).append(r)
-        for (env, method), rs in sorted(groups.items(), key=lambda kv: (kv[0][0], _order(kv[0][1]))):
+        for (env, method), rs in sorted(groups.items(), key=lambda kv: (kv[0][0], order_key(kv[0][1]))):
             t = [r.config.get("train", {}) for r in rs]
             schedule = _distinct(f"{c.get('num_envs')} x {c.get('updates_per_cycle')}" for c in t)
             evaluation = _distinct(f"{c.get('eval_every')} / {c.get('eval_episodes')}" for c in t)
@@ -265,10 +189,30 @@ def settings_lines(train: list[Run], evals: list[Run]) -> list[str]:
     return lines
 
 
-def build_report(paths: list[str | Path], out: str | Path, threshold: float = 0.8,
-                 need_headline: bool = False) -> tuple[Path, list[str]]:
-    """Write the report folder; return its report.md and the headline table's lines (empty without train runs;
-    with `need_headline`, no completed train run is an error raised before anything is written)."""
+@dataclass
+class Figure:
+    """One figure of the report: `kind` learning_curves (data: [agg.Curve]) or episodes_to_threshold
+    (data: [agg.EpisodesToSuccess]), written as `name`.png and .svg; report.md links `name`.png."""
+
+    name: str
+    kind: str
+    data: list
+    options: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def file(self) -> str:
+        return f"{self.name}.png"
+
+
+@dataclass
+class Report:
+    markdown: str
+    figures: list[Figure]
+    headline: list[str]  # the headline table's lines (empty without completed train runs)
+
+
+def compose_report(paths: list[str | Path], threshold: float = 0.8, need_headline: bool = False) -> Report:
+    """The report of the runs under `paths`; with `need_headline`, no completed train run is an error."""
     runs = find_runs(paths)
     if not runs:
         raise ArtifactError(f"no run folders (with .hydra/config.yaml) under {', '.join(map(str, paths))}")
@@ -276,22 +220,13 @@ def build_report(paths: list[str | Path], out: str | Path, threshold: float = 0.
     if need_headline and not train:
         raise ArtifactError(f"--into: no completed train runs under {', '.join(map(str, paths))}, so no headline table to write")
     headline = headline_lines(train, threshold) if train else []
-    out = Path(out)
-    tmp = Path(tempfile.mkdtemp(prefix=".report.", dir=out.parent if out.parent.exists() else None))
-    try:
-        md = _write(runs, tmp, threshold, paths, headline)
-        (tmp / "report.md").write_text(md)
-        if out.exists():
-            shutil.rmtree(out)
-        out.parent.mkdir(parents=True, exist_ok=True)
-        shutil.move(str(tmp), str(out))
-    finally:
-        if tmp.exists():
-            shutil.rmtree(tmp, ignore_errors=True)
-    return out / "report.md", headline
+    figures: list[Figure] = []
+    markdown = _markdown(runs, figures, threshold, paths, headline)
+    return Report(markdown, figures, headline)
 
 
-def _write(runs: list[Run], out: Path, threshold: float, paths, headline: list[str]) -> str:
+def _markdown(runs: list[Run], figures: list[Figure], threshold: float, paths, headline: list[str]) -> str:
+    """report.md's text; the figures it links are appended to `figures`."""
     ok = [r for r in runs if r.ok]
     train = [r for r in ok if r.command == "train"]
     evals = [r for r in ok if r.command == "eval" and _eval_start(r) == "S"]
@@ -315,35 +250,34 @@ def _write(runs: list[Run], out: Path, threshold: float, paths, headline: list[s
         lines += headline + [""]
     lines += settings_lines(train, evals)
     if train:
-        curves = agg.learning_curves(train)
-        files = plot_learning_curves(curves, out)
-        lines += ["## Learning curves", "", f"![learning curves]({files[0]})", "",
+        figures.append(Figure("learning_curves", "learning_curves", agg.learning_curves(train)))
+        lines += ["## Learning curves", "", f"![learning curves]({figures[-1].file})", "",
                   "Success rate of the deterministic policy from S (periodic evaluations in `metrics.csv`); "
                   "mean across seeds with a 90 % Student-t interval.", ""]
         frontier = agg.learning_curves(train, "plan_frontier_fraction")
         if frontier:
-            files = plot_learning_curves(frontier, out, "plan_frontier", "plan frontier / plan length (mean, 90 % CI)")
-            lines += ["## Plan-state frontier", "", f"![plan frontier]({files[0]})", "",
+            figures.append(Figure("plan_frontier", "learning_curves", frontier, {"ylabel": "plan frontier / plan length (mean, 90 % CI)"}))
+            lines += ["## Plan-state frontier", "", f"![plan frontier]({figures[-1].file})", "",
                       "`plan_frontier` of `metrics.csv` as a fraction of the plan's length: the earliest plan state from "
                       "which every later state's running training success is >= 0.5 (1 = none yet, 0 = the whole plan; "
                       "`leaper/learning/curriculum.py`). It moves towards 0 as competence grows back along the plan.", "",
                       "| env | method | seeds | at episodes | frontier / plan length |", "|---|---|---|---|---|"]
             lines += [f"| {c.env} | {c.method} | {c.seeds} | {int(c.episodes[-1])} | {c.mean[-1]:.2f} |"
-                      for c in sorted(frontier, key=lambda c: (c.env, _order(c.method)))]
+                      for c in sorted(frontier, key=lambda c: (c.env, order_key(c.method)))]
             lines.append("")
         rows = agg.episodes_to_threshold(train, threshold)
-        files = plot_episodes_to_threshold(rows, out, threshold)
-        lines += [f"## Episodes to {threshold:.0%} success", "", f"![episodes to {threshold:.0%}]({files[0]})", "",
+        figures.append(Figure(f"episodes_to_{int(threshold * 100)}", "episodes_to_threshold", rows, {"threshold": threshold}))
+        lines += [f"## Episodes to {threshold:.0%} success", "", f"![episodes to {threshold:.0%}]({figures[-1].file})", "",
                   "| env | method | seeds | reached | median | 20th pct. | 80th pct. | per seed |",
                   "|---|---|---|---|---|---|---|---|"]
-        for r in sorted(rows, key=lambda r: (r.env, _order(r.method))):
+        for r in sorted(rows, key=lambda r: (r.env, order_key(r.method))):
             lines.append(f"| {r.env} | {r.method} | {len(r.per_seed)} | {r.reached} | {_fmt_eps(r.percentile(50))} | "
                          f"{_fmt_eps(r.percentile(20))} | {_fmt_eps(r.percentile(80))} | {', '.join(f'{_fmt_eps(v)} (seed {sd})' for sd, v in zip(r.seeds, r.per_seed))} |")
         lines += ["", "## Final success of training runs", "",
                   "| env | method | seeds | mean final success | IQM (rliable) | IQM 90 % CI (stratified bootstrap) |",
                   "|---|---|---|---|---|---|"]
         iqm = agg.iqm_by_method(train)
-        for (env, method), (point, lo, hi) in sorted(iqm.items(), key=lambda kv: (kv[0][0], _order(kv[0][1]))):
+        for (env, method), (point, lo, hi) in sorted(iqm.items(), key=lambda kv: (kv[0][0], order_key(kv[0][1]))):
             vals = [agg.final_success(r) for r in train if r.env == env and r.method == method]
             lines.append(f"| {env} | {method} | {len(vals)} | {np.mean(vals):.2f} | {point:.2f} | [{lo:.2f}, {hi:.2f}] |")
         lines.append("")

@@ -1,6 +1,6 @@
 """The Plan artifact: the planner's trajectory xi_P of C-states and the controls between them.
 
-`plan.npz` (DESIGN.md contract), loaded with `allow_pickle=False`:
+`plan.npz` (the artifact contract of docs/commands/plan.md: other tools read these keys), loaded with `allow_pickle=False`:
 - `states` float64 [T+1, 4, 3]: (x, y, yaw) of hand, target, cube 2, cube 3 (world frame, m / rad)
 - `controls` float64 [T, 3]: the hand's SE(2) velocity (vx, vy, wz) applied from states[t]
 - `durations` float64 [T]: seconds each control is held

@@ -67,3 +67,8 @@ def plot_panel(rows: list[dict], panel: str, stem: Path) -> list[Path]:
         out.append(path)
     plt.close(fig)
     return out
+
+
+def make_figures(rows: list[dict], run_dir: Path) -> list[Path]:
+    """`ablation_<panel>.png/.svg` in the run folder for every panel in `rows`."""
+    return [p for panel in sorted({r["panel"] for r in rows}) for p in plot_panel(rows, panel, run_dir / f"ablation_{panel}")]
