@@ -1,0 +1,8 @@
+- env=env2
+- reset=leaper
+- reset.plan=/work/runs-1143341/outputs/plan_env2_qs/plan.npz
+- reset.plan_sampling=frontier
+- seed=0
+- train.torch_threads=1
+- env.physics.threads=1
+- progress=false
