@@ -21,7 +21,7 @@ import traceback
 from pathlib import Path
 from typing import Any, Callable
 
-from leaper.compose import CONFIG_MODULE, compose_jobs, compose_typed, typed_jobs  # noqa: F401  (the commands' and tests' entry to it)
+from leaper.compose import CONFIG_MODULE, compose_jobs, compose_typed, group_choices, typed_jobs  # noqa: F401  (the commands' and tests' entry to it)
 from leaper.errors import LeaperError
 from leaper.io import write_json_atomic  # noqa: F401  (re-exported for the commands)
 
@@ -64,7 +64,7 @@ def config_groups_help() -> str:
     for group in sorted(hydra.list_all_config_groups()):
         if group not in choices or group == "hydra" or group.startswith(("hydra/", "common")):
             continue
-        options = [o for o in sorted(hydra.config_loader.get_group_options(group)) if not o.startswith("base_")]
+        options = group_choices(sorted(hydra.config_loader.get_group_options(group)))
         lines.append(f"{group}: " + ", ".join(o + ("*" if choices.get(group) == o else "") for o in options))
     return "\n".join(lines)
 

@@ -17,6 +17,12 @@ from leaper.errors import ConfigError
 CONFIG_MODULE = "leaper.conf"
 
 
+def group_choices(options) -> list[str]:
+    """A config group's options that a command line may choose: not the typed schemas (`base_*`,
+    registered with the ConfigStore for the options to extend)."""
+    return [o for o in options if not o.startswith("base_")]
+
+
 def _parse_args(argv: list[str]):
     """The command line as `hydra.main` reads it (Hydra's own argument parser)."""
     from hydra._internal.utils import get_args_parser
@@ -128,8 +134,7 @@ def _hydra_message(exc: Exception, schema: type | None = None) -> str:
     missing = re.search(r"Could not find '([\w/]+)/([^']+)'", text)
     if missing and getattr(exc, "options", None):
         group, choice = missing.groups()
-        options = [o for o in exc.options if not o.startswith("base_")]  # the typed schemas are bases, not choices
-        return f"{group}={choice}: unknown option; available: {', '.join(options)}"
+        return f"{group}={choice}: unknown option; available: {', '.join(group_choices(exc.options))}"
     unknown = re.search(r"Could not override '([^']+)'", text)
     if unknown:
         key = unknown.group(1)

@@ -220,13 +220,13 @@ def compose_report(paths: list[str | Path], threshold: float = 0.8, need_headlin
     if need_headline and not train:
         raise ArtifactError(f"--into: no completed train runs under {', '.join(map(str, paths))}, so no headline table to write")
     headline = headline_lines(train, threshold) if train else []
-    figures: list[Figure] = []
-    markdown = _markdown(runs, figures, threshold, paths, headline)
+    markdown, figures = _markdown(runs, threshold, paths, headline)
     return Report(markdown, figures, headline)
 
 
-def _markdown(runs: list[Run], figures: list[Figure], threshold: float, paths, headline: list[str]) -> str:
-    """report.md's text; the figures it links are appended to `figures`."""
+def _markdown(runs: list[Run], threshold: float, paths, headline: list[str]) -> tuple[str, list[Figure]]:
+    """report.md's text and the figures it links."""
+    figures: list[Figure] = []
     ok = [r for r in runs if r.ok]
     train = [r for r in ok if r.command == "train"]
     evals = [r for r in ok if r.command == "eval" and _eval_start(r) == "S"]
@@ -314,4 +314,4 @@ def _markdown(runs: list[Run], figures: list[Figure], threshold: float, paths, h
     lines += ["## Runs", "", "Each run's command line is Hydra's record of it (`.hydra/overrides.yaml`, and each resume's).", "",
               "| run | env | method | seed | status | command line |", "|---|---|---|---|---|---|"]
     lines += [f"| `{display_path(r.path)}` | {r.env} | {r.method} | {r.seed} | {r.status} | `{r.command_line}` |" for r in runs]
-    return "\n".join(lines) + "\n"
+    return "\n".join(lines) + "\n", figures
