@@ -80,7 +80,8 @@ def run_eval(cfg: "EvalCommand", run_dir: Path) -> EvalResult:
         start_ids = plan.reset_state_ids(scene)
         starts = plan.states[start_ids]
     try:
-        result = evaluate(env, controller, cfg.eval.episodes, cfg.seed, cfg.eval.action_delay, starts=starts, start_ids=start_ids)
+        result = evaluate(env, controller, cfg.eval.episodes, cfg.seed, cfg.eval.action_delay, starts=starts, start_ids=start_ids,
+                          first_episode=cfg.eval.first_episode)
     finally:
         env.close()
     result.settings.update(controller_setup_s=setup_s, checkpoint=cfg.checkpoint, controller_config=asdict(cfg.controller))

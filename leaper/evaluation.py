@@ -3,7 +3,10 @@
 One function, `evaluate(env, controller, episodes, seed)`, for the learned policy, the open-loop
 plan and iLQR. Episode i draws its start state from S and its physics from the generator
 `default_rng([seed, i])`, whatever the batch size: every controller evaluated with the same seed
-faces exactly the same episodes (paired comparison), and no training seed touches them.
+faces exactly the same episodes (paired comparison), and no training seed touches them. So an
+evaluation splits into shards: `first_episode` = f runs episodes f, f+1, ... of the same sequence,
+and shards that tile 0..n-1 give exactly the episodes of one n-episode run (at the same batch size,
+see EvalConfig.num_envs), which `leaper report` pools.
 Success is the environment's: the target inside the goal disc at the episode's last step, with
 no simulator fault.
 
@@ -50,7 +53,7 @@ class EvalResult:
     settings: dict
     per_episode: list[EpisodeResult]
     wall_s: float
-    states: np.ndarray = field(repr=False)  # [episodes, horizon+1, 4, 3] C-states of every episode
+    states: np.ndarray = field(repr=False)  # [episodes, horizon+1, 4, 3] C-states, in per_episode's order
 
     def to_json(self) -> dict[str, Any]:
         d = {k: v for k, v in asdict(self).items() if k not in ("states", "per_episode")}
@@ -74,22 +77,24 @@ def episode_rng(seed: int, episode: int) -> np.random.Generator:
 
 
 def evaluate(env, controller, episodes: int, seed: int, action_delay: int = 0, starts: np.ndarray | None = None,
-             start_ids: list[int] | None = None) -> EvalResult:
+             start_ids: list[int] | None = None, first_episode: int = 0) -> EvalResult:
     """Run `episodes` episodes of `controller` in `env` (batched over env.num_envs); see the module docstring.
 
     `action_delay` = d applies the action computed at step t at step t + d (zero velocity before):
     a stale-action robustness test beyond the paper. The env's own settings decide randomised
     physics and observation noise. `starts` [n, 4, 3] replaces S: episode i starts at rest in
     starts[i mod n] (eval.start=plan: the plan's states, as training resets use them), recorded as
-    its `start_index` (start_ids[i mod n] when given: the states' indices in the plan).
+    its `start_index` (start_ids[i mod n] when given: the states' indices in the plan). `first_episode`:
+    run episodes first_episode .. first_episode + episodes - 1 (a shard; ids and draws as in the whole run).
     """
     t0 = time.perf_counter()
     B, H = env.num_envs, env.horizon
     scene = env.scene
     states = np.empty((episodes, H + 1, *env.state_shape))
     results: list[EpisodeResult] = []
-    for first in range(0, episodes, B):
-        ids = list(range(first, first + B))  # ids >= episodes fill a last partial batch and are dropped
+    end = first_episode + episodes
+    for first in range(first_episode, end, B):
+        ids = list(range(first, first + B))  # ids >= end fill a last partial batch and are dropped
         first_states = []
         for j, ep in enumerate(ids):
             rng = episode_rng(seed, ep)
@@ -99,7 +104,7 @@ def evaluate(env, controller, episodes: int, seed: int, action_delay: int = 0, s
             mask[j] = True
             env.reset(states=start, mask=mask)
             first_states.append(start[0])
-        controller.reset(env, None)
+        controller.reset(env, np.array([ep < end for ep in ids]))  # the padding's episodes do not count
         obs = env.observe()
         traj = [env.get_states()]
         queue = [np.zeros((B, env.action_dim))] * action_delay
@@ -113,9 +118,9 @@ def evaluate(env, controller, episodes: int, seed: int, action_delay: int = 0, s
         traj = np.stack(traj, axis=1)
         final = scene.goal_distance(traj[:, -1])
         for j, ep in enumerate(ids):
-            if ep >= episodes:
+            if ep >= end:
                 continue
-            states[ep] = traj[j]
+            states[ep - first_episode] = traj[j]
             results.append(EpisodeResult(
                 episode=ep, success=bool(step.success[j]), final_distance=float(final[j]),
                 min_distance=float(min_dist[j]), fault=bool(step.fault[j]), start=first_states[j].tolist(),
@@ -129,7 +134,7 @@ def evaluate(env, controller, episodes: int, seed: int, action_delay: int = 0, s
         mean_final_distance=float(np.mean([r.final_distance for r in results])),
         faults=sum(r.fault for r in results), seed=int(seed),
         settings={"start": "S" if starts is None else "plan", "randomise": bool(env.randomise), "obs_noise": bool(env.obs_noise),
-                  "action_delay": int(action_delay),
+                  "action_delay": int(action_delay), "first_episode": int(first_episode),
                   "num_envs": B, "horizon": H, "goal_radius": scene.goal_radius},
         per_episode=results, wall_s=time.perf_counter() - t0, states=states,
     )

@@ -205,6 +205,22 @@ def test_receding_horizon_re_solves_from_each_episode_state_and_reports_every_so
     assert info["reason"] in ("converged", "stationary", "stalled_no_descent", "max_iterations", "time_limit")
 
 
+def test_receding_horizon_skips_the_padding_of_a_partial_batch(scene1, plan1):
+    cfg = ControllerConfig(name="ilqr", iterations=1, replan_every=5, window=5, window_iterations=1)
+    ctrl = ILQRController(scene1, plan1, cfg, horizon=10)
+    env = RearrangementEnv(scene1, num_envs=2, randomise=False, threads=1)
+    obs = env.reset(np.repeat(plan1.states[:1], 2, axis=0))
+    ctrl.reset(env, np.array([True, False]))  # env 1 pads: evaluate drops its episode
+    for t in range(10):
+        u = ctrl.act(obs, t)
+        np.testing.assert_array_equal(u[1], 0.0)
+        step = env.step(u)
+        obs = {"observation": step.obs, "desired_goal": step.desired_goal}
+    env.close()
+    assert ctrl.windows[1] is None and ctrl.info()["windows"]["solves"] == 2  # t = 0 and 5, env 0 only
+    assert ctrl.episodes == 1
+
+
 def test_ilqr_plans_on_the_same_nominal_physics_as_the_env(scene1):
     # The env's nominal physics is build_model plus the randomiser's nominal draw (it rewrites the
     # contact pairs' frictions); iLQR's model must be that one, or its predictions are of another world.

@@ -45,6 +45,30 @@ def test_episodes_do_not_depend_on_the_batch_size(scene1):
     assert (a.ci90_low, a.ci90_high) == pytest.approx(wilson_interval(0, 4))
 
 
+class Recorder(StandStill):
+    """Stands still and keeps the masks evaluate resets it with."""
+
+    def __init__(self):
+        self.masks = []
+
+    def reset(self, env, mask=None):
+        self.masks.append(None if mask is None else mask.tolist())
+
+
+def test_shards_are_exactly_the_episodes_of_one_run_and_the_padding_is_marked(scene1):
+    env = RearrangementEnv(scene1, num_envs=3, randomise=True, threads=1)
+    whole = evaluate(env, StandStill(), episodes=5, seed=7)
+    rec = Recorder()
+    shards = [evaluate(env, rec, episodes=2, seed=7, first_episode=0), evaluate(env, rec, episodes=3, seed=7, first_episode=2)]
+    env.close()
+    np.testing.assert_allclose(np.concatenate([s.states for s in shards]), whole.states)
+    assert [e.episode for s in shards for e in s.per_episode] == [0, 1, 2, 3, 4]
+    assert [e.physics for s in shards for e in s.per_episode] == [e.physics for e in whole.per_episode]
+    assert [s.settings["first_episode"] for s in shards] == [0, 2]
+    # each batch of 3 tells the controller which envs hold episodes that count (the rest pad a partial batch)
+    assert rec.masks == [[True, True, False], [True, True, True]]
+
+
 def test_open_loop_plan_reaches_the_goal_and_an_action_delay_is_applied(scene1):
     plan = scripted_push_plan(scene1)
     env = RearrangementEnv(scene1, num_envs=2, randomise=False, threads=1)
@@ -89,6 +113,7 @@ def test_leaper_eval_writes_eval_json_rrd_and_mcap(plan_file, tmp_path):
     (["controller=teleport"], "controller=teleport"),
     (["controller=open_loop", "plan=/nonexistent/plan.npz"], "no plan"),
     (["eval.start=middle"], "eval.start=middle: unknown"),
+    (["eval.first_episode=-1"], "eval.first_episode=-1: must be >= 0"),
     (["controller=ilqr", "eval.start=plan"], "eval.start=plan is for controller=policy"),
     (["controller=policy", "checkpoint=RUN_WITHOUT_PLAN", "eval.start=plan"], "has no plan.npz"),
     (["controller=policy", "checkpoint=RUN_WITHOUT_PLAN", "eval.start=plan", "plan=/nonexistent/plan.npz"], "no plan"),

@@ -28,7 +28,8 @@ def metrics_csv(successes):
 
 
 def eval_json(env, controller, rate, n=100):
-    return json.dumps({"controller": controller, "env": env, "episodes": n, "success_rate": rate, "ci90_low": 0, "ci90_high": 1})
+    return json.dumps({"controller": controller, "env": env, "episodes": n, "success_rate": rate, "ci90_low": 0, "ci90_high": 1,
+                       "settings": {"randomise": True, "obs_noise": False, "action_delay": 0}})
 
 
 @pytest.fixture
@@ -50,7 +51,8 @@ def sweep(tmp_path):
     make_run(root / "4_weld", "train", cfg, {"metrics.csv": metrics_csv([0.0, 0.8, 0.9, 0.95]), "eval.json": eval_json("env1", "policy", 0.95)})
     make_run(root / "5_killed", "train", cfg, {"metrics.csv": metrics_csv([0.1])}, status="running")
     for k, (ctrl, rate) in enumerate([("open_loop", 0.1), ("ilqr", 0.5), ("policy", 0.97)]):
-        make_run(tmp_path / "evals" / str(k), "eval", {"env": {"name": "env1"}, "controller": {"name": ctrl}},
+        make_run(tmp_path / "evals" / str(k), "eval", {"env": {"name": "env1"}, "controller": {"name": ctrl},  # as Hydra saves it:
+                 "eval": {"episodes": 100, "randomise": "${env.randomisation.enabled}", "obs_noise": "${env.obs_noise.enabled}"}},
                  {"eval.json": eval_json("env1", ctrl, rate)})
     # a diagnostic from plan states (eval.start=plan): not the paper's test from S, kept out of its table
     make_run(tmp_path / "evals" / "from_plan", "eval", {"env": {"name": "env1"}, "controller": {"name": "policy"}, "eval": {"start": "plan"}},
@@ -129,6 +131,7 @@ def test_report_cli_writes_figures_and_every_run(sweep):
     # every aggregate states what it is made of: seeds, budget, schedule, evaluation protocol, wall time, machine
     assert "| env1 | QS LeaPER | 0, 1 | 400 | 4 x 40 | 100 / 20 | 100 | 1.5 (1.0-2.0) |" in md
     assert "box (2 CPUs, x86_64)" in md and "not recorded for" in md
+    assert "| env1 | ilqr | 1 | 100 | — | True | False | 0 |" in md  # the evaluation's settings as run, not `${...}`
 
 
 def test_report_of_nothing_is_an_error(tmp_path):

@@ -182,9 +182,10 @@ def settings_lines(train: list[Run], evals: list[Run]) -> list[str]:
             groups.setdefault((r.env, r.method), []).append(r)
         for (env, ctrl), rs in sorted(groups.items()):
             e = [r.config.get("eval", {}) for r in rs]
+            used = [r.json("eval.json").get("settings", {}) for r in rs]  # as run: the saved config keeps ${...} unresolved
             lines.append(f"| {env} | {ctrl} | {len(rs)} | {_distinct(c.get('episodes') for c in e)} | {_distinct(r.seed for r in rs)} | "
-                         f"{_distinct(c.get('randomise') for c in e)} | {_distinct(c.get('obs_noise') for c in e)} | "
-                         f"{_distinct(c.get('action_delay') for c in e)} | {_minutes(rs)} |")
+                         f"{_distinct(u.get('randomise') for u in used)} | {_distinct(u.get('obs_noise') for u in used)} | "
+                         f"{_distinct(u.get('action_delay') for u in used)} | {_minutes(rs)} |")
         lines.append("")
     return lines
 

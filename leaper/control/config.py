@@ -86,6 +86,9 @@ class ControllerConfig:
 @dataclass
 class EvalConfig:
     episodes: int = 100  # evaluation episodes
+    # Run episodes first_episode .. first_episode + episodes - 1 of the seed's sequence: a shard. Shards that tile
+    # 0..n-1 (`-m eval.first_episode=0,50 eval.episodes=50`) are exactly one n-episode run, and `leaper report` pools them.
+    first_episode: int = 0
     # Environments stepped as a batch. 20, as train.eval_num_envs: a policy's actions are a batched float32
     # forward pass whose last bits depend on the batch size, and pushing amplifies them (2 of 100 Env 2
     # episodes flipped at 8), so `leaper eval` of a train run repeats its final eval.json only at the same size.
@@ -103,6 +106,8 @@ class EvalConfig:
     def validate(self) -> "EvalConfig":
         if self.episodes < 1:
             raise ConfigError(f"eval.episodes={self.episodes}: must be a positive integer")
+        if self.first_episode < 0:
+            raise ConfigError(f"eval.first_episode={self.first_episode}: must be >= 0 (the first episode id of this shard)")
         if self.num_envs < 1:
             raise ConfigError(f"eval.num_envs={self.num_envs}: must be a positive integer")
         if self.action_delay < 0:

@@ -1,6 +1,8 @@
 """The one controller interface that evaluation calls, and its three implementations.
 
-    controller.reset(env, mask)        # new episodes start in the envs selected by mask (all when None)
+    controller.reset(env, mask)        # new episodes start in the envs selected by mask (all when None); the
+                                       # others hold none that counts (evaluation's last, partial batch pads
+                                       # with them), so a controller may skip its work there
     actions = controller.act(obs, t)   # obs = env.observe()-style dict, t = control step of the episode
 
 - `PolicyController`: a learned LeaPER/HER policy (`leaper.learning.policy.load_policy`).
@@ -180,7 +182,8 @@ class ILQRController:
     def reset(self, env, mask=None) -> None:
         self.env = env
         self.windows = [None] * env.num_envs
-        self.episodes += env.num_envs
+        self.active = np.ones(env.num_envs, dtype=bool) if mask is None else np.asarray(mask, dtype=bool).copy()
+        self.episodes += int(self.active.sum())
 
     def info(self) -> dict:
         out = {**self.result.summary(), "seconds_per_iteration": self.result.seconds_per_iteration,
@@ -197,7 +200,7 @@ class ILQRController:
                 "seconds_median": float(np.median([w["seconds"] for w in solves])) if solves else None,
                 "per_solve": solves,
             }
-        out["act_seconds_per_episode"] = self.act_seconds / max(1, self.episodes)  # batch-lockstep share per episode
+        out["act_seconds_per_episode"] = self.act_seconds / max(1, self.episodes)  # per evaluated episode (padding is skipped)
         return out
 
     def _solve_window(self, t: int, x: np.ndarray, previous: tuple[int, ILQRResult] | None) -> ILQRResult:
@@ -250,6 +253,9 @@ class ILQRController:
         k, T = self.cfg.replan_every, len(self.result.U)
         out = []
         for i in range(len(observed)):
+            if not self.active[i]:  # padding of a partial batch: no solve, no feedback (its actions are dropped)
+                out.append(np.zeros(len(self.limits)))
+                continue
             x = self.feedback_state(i, observed[i])
             if k and t % k == 0 and t < T:
                 self.windows[i] = (t, self._solve_window(t, x, self.windows[i]))

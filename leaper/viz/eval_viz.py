@@ -27,13 +27,13 @@ def write_eval_recording(path: Path, scene: Scene, result, plan=None, episodes: 
         log_scene(rec, scene)
         if plan is not None:
             rec.log("plan/target", rr.LineStrips2D([plan.states[:, TARGET, :2]], colors=[PLAN], radii=0.003), static=True)
-        for ep in result.per_episode[:n]:
+        for ep, states in zip(result.per_episode[:n], result.states):  # states[j]: per_episode[j] (ids start at a shard's first)
             kind = "success" if ep.success else "failure"
-            path_xy = result.states[ep.episode, :, TARGET, :2]
+            path_xy = states[:, TARGET, :2]
             rec.log(f"eval/targets/{kind}/{ep.episode}",
                     rr.LineStrips2D([path_xy], colors=[SUCCESS if ep.success else FAILURE], radii=0.0015), static=True)
-        for ep in result.per_episode[: min(n, ANIMATED)]:
-            for t, state in enumerate(result.states[ep.episode]):
+        for ep, states in zip(result.per_episode[: min(n, ANIMATED)], result.states):
+            for t, state in enumerate(states):
                 rec.set_time("step", sequence=t)
                 log_bodies(rec, scene, state, entity=f"eval/episode_{ep.episode}/bodies")
         rec.log("metrics/eval/success_rate", rr.Scalars(result.success_rate), static=True)
@@ -43,8 +43,7 @@ def write_eval_recording(path: Path, scene: Scene, result, plan=None, episodes: 
 def write_rollouts_mcap(path: Path, scene: Scene, result, episodes: int | None = None) -> Path:
     n = result.episodes if episodes is None else min(episodes, result.episodes)
     with McapTrajectoryWriter(path) as w:
-        for ep in result.per_episode[:n]:
-            states = result.states[ep.episode]
+        for ep, states in zip(result.per_episode[:n], result.states):
             times = np.arange(len(states)) * scene.control_dt
             w.add_trajectory(f"/eval/episode_{ep.episode:04d}", times, states,
                              extra={"goal_distance": scene.goal_distance(states),
