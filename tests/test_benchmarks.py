@@ -46,3 +46,24 @@ def test_a_pull_is_told_from_a_push_and_a_still_target():
     states = np.concatenate([states, np.zeros((4, 2, 3))], axis=1)  # the two other cubes, unused
     out = pulls(states)
     assert out[0] == 0 and out[1] == 1 and np.isnan(out[2])
+
+
+def test_eval_shards_pool_into_one_evaluation_and_refuse_anything_else():
+    import pytest
+
+    pool = _summary_module("eval_shards").pool
+
+    def shard(first, outcomes, **settings):
+        rows = [{"episode": first + k, "success": ok, "final_distance": 0.01 if ok else 0.2, "fault": False}
+                for k, ok in enumerate(outcomes)]
+        return {"controller": "ilqr", "env": "env1", "seed": 1000, "wall_s": 10.0, "per_episode": rows,
+                "settings": {"randomise": True, "first_episode": first, **settings}}
+
+    out = pool([shard(0, [True, False, True]), shard(2, [True, True]), shard(4, [False])])  # episode 2 in two shards
+    assert out["episodes"] == 5 and out["successes"] == 3 and out["episode_ids"] == "0-4"
+    assert out["repeated_episodes_agree"] == [2] and out["shards"] == 3
+    with pytest.raises(ValueError, match="run twice with different outcomes"):
+        pool([shard(0, [True, False, True]), shard(2, [False])])
+    with pytest.raises(ValueError, match="settings differ in randomise"):
+        pool([shard(0, [True]), shard(1, [True], randomise=False)])
+    assert pool([shard(0, [True]), shard(5, [False])])["episode_ids"] == "0, 5"
