@@ -5,6 +5,7 @@ holds a complete evaluation). The evaluation itself is `leaper.evaluation.evalua
 
 from __future__ import annotations
 
+import sys
 import time
 from dataclasses import asdict
 from pathlib import Path
@@ -79,9 +80,16 @@ def run_eval(cfg: "EvalCommand", run_dir: Path) -> EvalResult:
     if cfg.eval.start == "plan":  # the plan's valid reset states, as `leaper train` resets to them
         start_ids = plan.reset_state_ids(scene)
         starts = plan.states[start_ids]
+    t_eval = time.perf_counter()
+
+    def progress(done: int, successes: int) -> None:
+        if cfg.progress and done < cfg.eval.episodes:  # the last batch is the result line's
+            print(f"leaper eval: {done}/{cfg.eval.episodes} episodes, {successes} successes, "
+                  f"{(time.perf_counter() - t_eval) / 60:.1f} min", file=sys.stderr, flush=True)
+
     try:
         result = evaluate(env, controller, cfg.eval.episodes, cfg.seed, cfg.eval.action_delay, starts=starts, start_ids=start_ids,
-                          first_episode=cfg.eval.first_episode)
+                          first_episode=cfg.eval.first_episode, on_batch=progress)
     finally:
         env.close()
     result.settings.update(controller_setup_s=setup_s, checkpoint=cfg.checkpoint, controller_config=asdict(cfg.controller))

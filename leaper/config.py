@@ -98,6 +98,7 @@ class EvalCommand:
     seed: int = 1000  # evaluation seed, distinct from training seeds: episode i draws start and physics from (seed, i)
     cache_dir: str = "outputs/plan_cache"  # plan cache (shared with leaper plan)
     plan_seed: int = 0  # planner seed of the cached plan used when plan= is not given
+    progress: bool = True  # a line per batch of eval.num_envs episodes: episodes done, successes, elapsed minutes
 
     def validate(self) -> "EvalCommand":
         check_seed("seed", self.seed)

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import asdict, dataclass, field
-from typing import Any
+from typing import Any, Callable
 
 import numpy as np
 
@@ -77,7 +77,8 @@ def episode_rng(seed: int, episode: int) -> np.random.Generator:
 
 
 def evaluate(env, controller, episodes: int, seed: int, action_delay: int = 0, starts: np.ndarray | None = None,
-             start_ids: list[int] | None = None, first_episode: int = 0) -> EvalResult:
+             start_ids: list[int] | None = None, first_episode: int = 0,
+             on_batch: Callable[[int, int], None] | None = None) -> EvalResult:
     """Run `episodes` episodes of `controller` in `env` (batched over env.num_envs); see the module docstring.
 
     `action_delay` = d applies the action computed at step t at step t + d (zero velocity before):
@@ -86,6 +87,7 @@ def evaluate(env, controller, episodes: int, seed: int, action_delay: int = 0, s
     starts[i mod n] (eval.start=plan: the plan's states, as training resets use them), recorded as
     its `start_index` (start_ids[i mod n] when given: the states' indices in the plan). `first_episode`:
     run episodes first_episode .. first_episode + episodes - 1 (a shard; ids and draws as in the whole run).
+    `on_batch(done, successes)` is called after each batch (progress of a slow controller).
     """
     t0 = time.perf_counter()
     B, H = env.num_envs, env.horizon
@@ -126,6 +128,8 @@ def evaluate(env, controller, episodes: int, seed: int, action_delay: int = 0, s
                 min_distance=float(min_dist[j]), fault=bool(step.fault[j]), start=first_states[j].tolist(),
                 physics=env.physics[j], start_index=_start_index(ep, starts, start_ids),
             ))
+        if on_batch is not None:
+            on_batch(len(results), sum(r.success for r in results))
     n_ok = sum(r.success for r in results)
     low, high = wilson_interval(n_ok, episodes, 0.90)
     return EvalResult(

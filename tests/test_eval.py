@@ -88,9 +88,13 @@ def leaper(*args, cwd=None):
 
 def test_leaper_eval_writes_eval_json_rrd_and_mcap(plan_file, tmp_path):
     run = tmp_path / "run"
-    p = leaper("env=env1", "controller=open_loop", f"plan={plan_file}", "eval.episodes=3", "eval.num_envs=3", f"hydra.run.dir={run}")
+    # a shard (episodes 2-4) in two batches, the second padded
+    p = leaper("env=env1", "controller=open_loop", f"plan={plan_file}", "eval.episodes=3", "eval.first_episode=2", "eval.num_envs=2",
+               f"hydra.run.dir={run}")
     assert p.returncode == 0, p.stderr
+    assert "leaper eval: 2/3 episodes, " in p.stderr  # progress after the first batch
     data = json.loads((run / "eval.json").read_text())
+    assert [e["episode"] for e in data["per_episode"]] == [2, 3, 4]
     for key in ("controller", "env", "episodes", "success_rate", "ci90_low", "ci90_high", "mean_final_distance", "per_episode", "seed", "settings"):
         assert key in data
     assert data["controller"] == "open_loop" and data["env"] == "env1" and data["episodes"] == 3
@@ -105,6 +109,7 @@ def test_leaper_eval_writes_eval_json_rrd_and_mcap(plan_file, tmp_path):
 
     topics = read_mcap(run / "rollouts.mcap")
     assert len(topics) == 3 and all(len(m) == data["settings"]["horizon"] + 1 for m in topics.values())
+    assert sorted(topics) == [f"/eval/episode_{i:04d}" for i in (2, 3, 4)]
 
 
 @pytest.mark.parametrize("args, message", [
