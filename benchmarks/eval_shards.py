@@ -30,17 +30,26 @@ def load(path: str) -> dict:
     return json.loads((p / "eval.json" if p.is_dir() else p).read_text())
 
 
+def _comparable(settings: dict) -> dict:
+    """A shard's settings less what differs between shards of one evaluation; a plan is compared by what it is
+    (env, contact, seed, steps, goal distance), not by the path it was read from (a copy is the same plan)."""
+    out = {k: v for k, v in settings.items() if k not in PER_SHARD}
+    if isinstance(out.get("plan"), dict):
+        out["plan"] = {k: v for k, v in out["plan"].items() if k != "path"}
+    return out
+
+
 def pool(shards: list[dict]) -> dict:
     """One evaluation from its shards; ValueError when they are not shards of one evaluation."""
     first = shards[0]
     same = {k: first[k] for k in ("controller", "env", "seed")}
-    settings = {k: v for k, v in first["settings"].items() if k not in PER_SHARD}
+    settings = _comparable(first["settings"])
     episodes: dict[int, dict] = {}
     repeated = []
     for s in shards:
         if {k: s[k] for k in same} != same:
             raise ValueError(f"not one evaluation: {({k: s[k] for k in same})} vs {same}")
-        other = {k: v for k, v in s["settings"].items() if k not in PER_SHARD}
+        other = _comparable(s["settings"])
         if other != settings:
             diff = sorted(k for k in set(other) | set(settings) if other.get(k) != settings.get(k))
             raise ValueError(f"not one evaluation: settings differ in {', '.join(diff)}")

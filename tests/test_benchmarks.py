@@ -67,3 +67,8 @@ def test_eval_shards_pool_into_one_evaluation_and_refuse_anything_else():
     with pytest.raises(ValueError, match="settings differ in randomise"):
         pool([shard(0, [True]), shard(1, [True], randomise=False)])
     assert pool([shard(0, [True]), shard(5, [False])])["episode_ids"] == "0, 5"
+    plan = {"env": "env1", "steps": 61}
+    copies = [shard(0, [True], plan={**plan, "path": "a/plan.npz"}), shard(1, [True], plan={**plan, "path": "b/plan.npz"})]
+    assert pool(copies)["episodes"] == 2  # one plan read from two places
+    with pytest.raises(ValueError, match="settings differ in plan"):
+        pool([copies[0], shard(1, [True], plan={**plan, "steps": 62})])
