@@ -19,6 +19,7 @@ from pathlib import Path
 
 import numpy as np
 
+from leaper.control.controllers import window_solves_summary
 from leaper.stats import wilson_interval
 
 # Settings that differ between shards of one evaluation by construction (or that describe a run, not the test).
@@ -73,13 +74,8 @@ def pool(shards: list[dict]) -> dict:
     infos = [s["settings"].get("controller_info") for s in shards]
     solves = [w for i in infos if i and "windows" in i for w in i["windows"].get("per_solve", [])]
     if solves:
-        reasons: dict[str, int] = {}
-        for w in solves:
-            reasons[w["reason"]] = reasons.get(w["reason"], 0) + 1
         act = sum(i["act_seconds_per_episode"] * len(s["per_episode"]) for i, s in zip(infos, shards))
-        out["window_solves"] = {"solves": len(solves), "reasons": reasons,
-                                "iterations_median": float(np.median([w["iterations"] for w in solves])),
-                                "seconds_median": float(np.median([w["seconds"] for w in solves])),
+        out["window_solves"] = {**window_solves_summary(solves),
                                 "act_seconds_per_episode": act / sum(len(s["per_episode"]) for s in shards)}
         out["plan_solve"] = {k: v for k, v in infos[0].items() if k != "windows"}
     out["per_episode"] = [{k: e[k] for k in ("episode", "success", "final_distance")} for e in rows]

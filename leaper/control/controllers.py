@@ -189,17 +189,7 @@ class ILQRController:
         out = {**self.result.summary(), "seconds_per_iteration": self.result.seconds_per_iteration,
                "coords": self.dynamics.coords, "state_dim": int(self.dynamics.n)}
         if self.cfg.replan_every:
-            solves = self.window_solves
-            reasons = {}
-            for w in solves:
-                reasons[w["reason"]] = reasons.get(w["reason"], 0) + 1
-            out["windows"] = {
-                "solves": len(solves), "reasons": reasons,
-                "iterations_median": float(np.median([w["iterations"] for w in solves])) if solves else None,
-                "cost_decrease_median": float(np.median([w["cost_decrease"] for w in solves])) if solves else None,
-                "seconds_median": float(np.median([w["seconds"] for w in solves])) if solves else None,
-                "per_solve": solves,
-            }
+            out["windows"] = {**window_solves_summary(self.window_solves), "per_solve": self.window_solves}
         out["act_seconds_per_episode"] = self.act_seconds / max(1, self.episodes)  # per evaluated episode (padding is skipped)
         return out
 
@@ -266,6 +256,16 @@ class ILQRController:
                 out.append(self.result.control(t, x))
         self.act_seconds += time.perf_counter() - t0
         return np.stack(out)
+
+
+def window_solves_summary(solves: list[dict]) -> dict:
+    """How receding-horizon window solves (their `ILQRResult.summary()`s) went: count, stop reasons, medians."""
+    reasons: dict[str, int] = {}
+    for w in solves:
+        reasons[w["reason"]] = reasons.get(w["reason"], 0) + 1
+    median = lambda key: float(np.median([w[key] for w in solves])) if solves else None  # noqa: E731
+    return {"solves": len(solves), "reasons": reasons, "iterations_median": median("iterations"),
+            "cost_decrease_median": median("cost_decrease"), "seconds_median": median("seconds")}
 
 
 def plan_horizon(scene: Scene, plan: Plan) -> int:
