@@ -105,6 +105,10 @@ def main() -> None:
     a = ap.parse_args()
     try:
         res = pool([load(s) for s in a.shards])
+    except (OSError, json.JSONDecodeError) as e:
+        sys.exit(f"eval_shards: cannot read a shard ({e}); give eval.json files or leaper eval run folders")
+    except KeyError as e:
+        sys.exit(f"eval_shards: a shard lacks {e}: is it a leaper eval eval.json?")
     except ValueError as e:
         sys.exit(f"eval_shards: {e}")
     res = {"benchmark": "eval_shards", "commit": a.commit, "machine": a.machine, "command": a.command, "protocol": a.note,
