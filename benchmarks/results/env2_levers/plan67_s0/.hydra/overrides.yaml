@@ -1,0 +1,7 @@
+- env=env2
+- reset=leaper
+- reset.plan=outputs/plan_env2_qs_a8/plan.npz
+- seed=0
+- train.torch_threads=1
+- env.physics.threads=1
+- progress=false
