@@ -250,3 +250,41 @@ def test_into_refuses_before_writing_when_there_is_no_table_or_a_file_cannot_be_
     assert r.returncode == 2 and len(r.stderr.strip().splitlines()) == 1 and "cannot read or write" in r.stderr
     assert readme.read_text() == block and (other / "x.md").read_text() == block  # the first file was not rewritten either
     assert not list(tmp_path.glob(".*.leaper-report.tmp"))  # the first file's new text was not left behind
+
+
+def test_evaluations_of_other_settings_are_never_pooled_into_one_cell(tmp_path):
+    def eval_run(name, ctrl, successes, n, seed=1000, first=0, checkpoint=None, **settings):
+        controller = {"name": ctrl, "iterations": 30, "replan_every": 0, "window": 15, "tracking_gain": 0.5}
+        controller.update({k: v for k, v in settings.items() if k in controller})
+        ev = {"episodes": n, "first_episode": first, "num_envs": 20, "start": "S", "randomise": "${env.randomisation.enabled}",
+              "action_delay": settings.get("action_delay", 0)}
+        cfg = {"env": {"name": "env1"}, "controller": controller, "eval": ev, "seed": seed, "checkpoint": checkpoint,
+               "plan": "plans/env1/plan.npz" if ctrl != "policy" else None, "planner": {"attempts": 1}}
+        result = json.loads(eval_json("env1", ctrl, successes / n, n))
+        result["settings"]["action_delay"] = ev["action_delay"]
+        make_run(tmp_path / name, "eval", cfg, {"eval.json": json.dumps(result)})
+
+    eval_run("ilqr_a", "ilqr", 2, 50)
+    eval_run("ilqr_b", "ilqr", 0, 50, first=50)  # the other shard of the same evaluation: pooled
+    eval_run("ilqr_rh_a", "ilqr", 30, 50, replan_every=5, window=61)
+    eval_run("ilqr_rh_b", "ilqr", 26, 50, replan_every=5, window=61, first=50, seed=7)
+    eval_run("pol_s0", "policy", 91, 100, checkpoint="runs/s0")
+    eval_run("pol_s1", "policy", 89, 100, checkpoint="runs/s1")  # another training seed's policy: the same cell
+    eval_run("pol_delay", "policy", 40, 100, checkpoint="runs/s0", action_delay=2)
+    runs = find_runs([tmp_path])
+    methods = {r.path.name: r.method for r in runs}
+    assert methods["ilqr_a"] == methods["ilqr_b"] == "ilqr [controller.replan_every=0, controller.window=15]"
+    assert methods["ilqr_rh_a"] == methods["ilqr_rh_b"] == "ilqr [controller.replan_every=5, controller.window=61]"
+    assert methods["pol_s0"] == methods["pol_s1"] == "policy [eval.action_delay=0]"
+    assert methods["pol_delay"] == "policy [eval.action_delay=2]"
+    cells = agg.success_table(runs)
+    assert (cells[("env1", "ilqr [controller.replan_every=5, controller.window=61]")].successes,
+            cells[("env1", "ilqr [controller.replan_every=5, controller.window=61]")].episodes) == (56, 100)
+    assert cells[("env1", "policy [eval.action_delay=0]")].episodes == 200 and len(cells) == 4
+
+    r = subprocess.run([sys.executable, "-m", "leaper.cli.main", "report", str(tmp_path)], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    row = next(line for line in (tmp_path / "report" / "report.md").read_text().splitlines() if line.startswith("| env1 | — (paper 0.00) | 0.02 ["))
+    assert ("0.02 [0.01, 0.06], n=100 (replan_every=0, window=15); 0.56 [0.48, 0.64], n=100 (replan_every=5, window=61) (paper 0.78)"
+            in row)
+    assert "0.90 [0.86, 0.93], n=200 (action_delay=0); 0.40 [0.32, 0.48], n=100 (action_delay=2) (paper 1.00)" in row

@@ -110,7 +110,8 @@ def success_table(eval_runs: list[Run]) -> dict[tuple[str, str], SuccessCell]:
         e = run.json("eval.json")
         n = int(e["episodes"])
         k = int(round(float(e["success_rate"]) * n))
-        key = (str(e.get("env", run.env)), str(e.get("controller", run.method)))
+        # An eval run's method is its controller and its variant (label_variants): evaluations of other settings never pool.
+        key = (str(e.get("env", run.env)), run.method if run.command == "eval" else str(e.get("controller", run.method)))
         c = cells.setdefault(key, SuccessCell(0, 0, 0))
         c.successes, c.episodes, c.runs = c.successes + k, c.episodes + n, c.runs + 1
     return cells

@@ -286,16 +286,20 @@ def _markdown(runs: list[Run], threshold: float, paths, headline: list[str]) -> 
         cells = agg.success_table(evals)
         envs = sorted({e for e, _ in cells})
         lines += ["## Success rates of controllers (the paper's table)", "",
-                  "Pooled over eval runs; 90 % Wilson interval; the paper's value in parentheses.", "",
+                  "Pooled over eval runs of one protocol (shards, eval seeds and checkpoints pool); a controller's runs of "
+                  "other settings get a value each, named by those settings. 90 % Wilson interval; the paper's value in parentheses.", "",
                   "| env | " + " | ".join(name for _, name in CONTROLLER_COLUMNS) + " |",
                   "|---|" + "---|" * len(CONTROLLER_COLUMNS)]
         for env in envs:
             row = []
             for k, (key, _) in enumerate(CONTROLLER_COLUMNS):
-                c = cells.get((env, key))
                 paper = PAPER_TABLE.get(env, (None,) * 3)[k]
                 ref = f" (paper {paper:.2f})" if paper is not None else ""
-                row.append(f"{c.rate:.2f} [{c.ci90[0]:.2f}, {c.ci90[1]:.2f}], n={c.episodes}{ref}" if c else f"—{ref}")
+                # The controller's evaluations of other settings (variants) each get their own value, with their settings.
+                values = [f"{c.rate:.2f} [{c.ci90[0]:.2f}, {c.ci90[1]:.2f}], n={c.episodes}"
+                          + (f" ({_short_keys(m[len(key) + 2:-1])})" if m != key else "")
+                          for (e, m), c in sorted(cells.items(), key=lambda kv: natural_key(kv[0][1])) if e == env and base_of(m) == key]
+                row.append("; ".join(values) + ref if values else f"—{ref}")
             lines.append(f"| {env} | " + " | ".join(row) + " |")
         lines.append("")
     if plans:

@@ -46,6 +46,13 @@ INERT_KEYS = {"seed", "seeds", "progress", "serve", "cache_dir", "env.name", "en
 
 # Settings that name a variant only when they differ between runs of the same method (label_variants).
 PER_METHOD_KEYS = ("reset.plan",)
+# Eval settings that do not make an evaluation a different protocol, so its runs pool into one cell of the
+# controllers' table: which episodes and how many (shards of one evaluation pool), the batch, what is recorded,
+# the eval seed (another draw of the same start and physics distributions) and the checkpoint (a LeaPER cell
+# pools the policies of several training seeds). Each controller kind reads only its own controller.* keys.
+EVAL_INERT_KEYS = {"seed", "progress", "cache_dir", "env.name", "env.physics.threads", "planner.time_limit", "planner.progress_period",
+                   "checkpoint", "eval.episodes", "eval.first_episode", "eval.num_envs", "eval.record_episodes"}
+CONTROLLER_KEYS = {"policy": (), "open_loop": ("tracking_gain",)}  # ilqr: every controller.* key but these two kinds'
 
 
 def method_label(base: str, variant: str) -> str:
@@ -66,7 +73,7 @@ class Run:
     config: dict[str, Any]
     problems: list[str] = field(default_factory=list)
     info: dict[str, Any] = field(default_factory=dict)  # run.json: command, status, wall_s, ...
-    variant: str = ""  # settings that set this run apart from other train runs of its env (see label_variants)
+    variant: str = ""  # settings that set this run apart from other runs of its env and command (see label_variants)
     _metrics: list[dict[str, float]] | None = field(default=None, repr=False, compare=False)
 
     @property
@@ -119,7 +126,7 @@ class Run:
     def method(self) -> str:
         """HER, QS LeaPER or Weld LeaPER (train runs, with their variant); the controller (eval runs);
         the contact model (plan runs)."""
-        if self.command == "train":
+        if self.command in ("train", "eval"):
             return method_label(self.base_method, self.variant)
         return self.base_method
 
@@ -141,7 +148,10 @@ class Run:
         return float(self.config.get("reset", {}).get("alpha", 0.0)) == 0.0
 
     def settings(self) -> dict[str, str]:
-        """The train run's config as flat `key: value` strings, less what cannot make it a different method."""
+        """The train (or eval) run's config as flat `key: value` strings, less what cannot make it a different
+        method (or evaluation protocol)."""
+        if self.command == "eval":
+            return self._eval_settings()
         flat = flatten(self.config)
         given_plan = flat.get("reset.plan")
         out = {}
@@ -151,6 +161,32 @@ class Run:
             if (self.is_her and (key.startswith(("reset.", "planner.")))) or (given_plan and key.startswith("planner.")):
                 continue
             out[key] = self._plan_label() if key == "reset.plan" else setting_text(value)
+        return out
+
+    def _eval_settings(self) -> dict[str, str]:
+        flat = flatten(self.config)
+        try:  # eval.* as run: the saved config keeps `${env...}` interpolations unresolved
+            used = self.json("eval.json").get("settings", {})
+        except (OSError, ValueError):
+            used = {}
+        flat.update({f"eval.{k}": v for k, v in used.items()})
+        controller = str(flat.get("controller.name", "?"))
+        others = {k for kind, keys in CONTROLLER_KEYS.items() if kind != controller for k in keys}
+        own = set(CONTROLLER_KEYS.get(controller, ()))
+        # A policy's test from S follows no plan; a given plan makes the planner's settings moot.
+        plan_free = controller == "policy" and str(flat.get("eval.start", "S")) == "S"
+        out = {}
+        for key, value in flat.items():
+            if key in EVAL_INERT_KEYS or key.startswith("hydra.") or key == "controller.name":
+                continue
+            if key.startswith("controller.") and (controller in CONTROLLER_KEYS and key[11:] not in own or key[11:] in others):
+                continue
+            if key.startswith("planner.") or key == "plan_seed":
+                if plan_free or flat.get("plan"):
+                    continue
+            if key == "plan" and plan_free:
+                continue
+            out[key] = setting_text(value)
         return out
 
     def _plan_label(self) -> str:
@@ -234,29 +270,37 @@ def setting_text(value) -> str:
     return str(as_floats(value)) if isinstance(value, list) else str(value)
 
 
-def schema_defaults() -> dict[str, str]:
-    """Today's default of every train setting, as `settings()` writes values."""
+def schema_defaults(command: str = "train") -> dict[str, str]:
+    """Today's default of every train (or eval) setting, as `settings()` writes values."""
     from dataclasses import asdict
 
-    from leaper.config import TrainCommand
+    from omegaconf import OmegaConf
 
+    from leaper.config import EvalCommand, TrainCommand
+
+    if command == "eval":  # resolved: eval.randomise and eval.obs_noise follow the scene's `${env...}` switches
+        return {k: setting_text(v) for k, v in flatten(OmegaConf.to_container(OmegaConf.structured(EvalCommand), resolve=True)).items()}
     out = {k: setting_text(v) for k, v in flatten(asdict(TrainCommand())).items()}
     out["reset.plan"] = "planner"  # as Run._plan_label writes "no plan given"
     return out
 
 
 def label_variants(runs: list[Run]) -> None:
-    """Set each train run's `variant`: its values of the settings that differ between train runs of its env.
+    """Set each train run's `variant`: its values of the settings that differ between train runs of its env;
+    and each eval run's: those that differ between eval runs of its env and controller.
 
     A key that some runs lack (they ran before it existed) varies if another run sets it to anything but
     today's default; the runs at the default are then not labelled with it, so they stay with the older runs
     (which behaved as the default does), and only the runs that set it otherwise are told apart."""
-    by_env: dict[str, list[tuple[Run, dict[str, str]]]] = {}
+    groups: dict[tuple[str, ...], list[tuple[Run, dict[str, str]]]] = {}
     for run in runs:
         if run.command == "train":
-            by_env.setdefault(run.env, []).append((run, run.settings()))
-    defaults = schema_defaults() if by_env else {}
-    for group in by_env.values():
+            groups.setdefault(("train", run.env), []).append((run, run.settings()))
+        elif run.command == "eval":
+            groups.setdefault(("eval", run.env, run.base_method), []).append((run, run.settings()))
+    defaults = {c: schema_defaults(c) for c in {key[0] for key in groups}}
+    for (command, *_), group in groups.items():
+        defaults_of = defaults[command]
         keys = sorted({k for _, s in group for k in s})
         saved = {id(r): set(flatten(r.config)) for r, _ in group}  # what each run's config has at all
         # (settings() also leaves out what a run ignores, e.g. reset.* of HER: that is not "lacking")
@@ -264,7 +308,7 @@ def label_variants(runs: list[Run]) -> None:
 
         def varies(k, rows):
             values = {s[k] for _, s in rows if k in s}
-            return len(values) > 1 or (any(k not in saved[id(r)] for r, _ in rows) and bool(values - {defaults.get(k)}))
+            return len(values) > 1 or (any(k not in saved[id(r)] for r, _ in rows) and bool(values - {defaults_of.get(k)}))
 
         varying = [k for k in keys if k not in PER_METHOD_KEYS and varies(k, group)]
         for run, s in group:
@@ -272,7 +316,7 @@ def label_variants(runs: list[Run]) -> None:
             # so it names a variant only among runs of the same method.
             own = [k for k in PER_METHOD_KEYS if varies(k, [(r, t) for r, t in group if r.base_method == run.base_method])]
             run.variant = ", ".join(f"{k}={s[k]}" for k in sorted(varying + own)
-                                    if k in s and not (k in lacking and s[k] == defaults.get(k)))
+                                    if k in s and not (k in lacking and s[k] == defaults_of.get(k)))
 
 
 def natural_key(text: str) -> list:
