@@ -17,13 +17,14 @@ from __future__ import annotations
 import csv
 import json
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
 import yaml
 
 from leaper.config import flatten
+from leaper.control.config import ControllerConfig
 
 # Artifacts each command always writes when it completes.
 REQUIRED = {
@@ -52,7 +53,9 @@ PER_METHOD_KEYS = ("reset.plan",)
 # pools the policies of several training seeds). Each controller kind reads only its own controller.* keys.
 EVAL_INERT_KEYS = {"seed", "progress", "cache_dir", "env.name", "env.physics.threads", "planner.time_limit", "planner.progress_period",
                    "checkpoint", "eval.episodes", "eval.first_episode", "eval.num_envs", "eval.record_episodes"}
-CONTROLLER_KEYS = {"policy": (), "open_loop": ("tracking_gain",)}  # ilqr: every controller.* key but these two kinds'
+# The controller.* keys each controller kind reads (open-loop: its tracking gain; iLQR: all the others).
+CONTROLLER_KEYS = {"policy": (), "open_loop": ("tracking_gain",),
+                   "ilqr": tuple(f.name for f in fields(ControllerConfig) if f.name not in ("name", "tracking_gain"))}
 
 
 def method_label(base: str, variant: str) -> str:
@@ -171,15 +174,14 @@ class Run:
             used = {}
         flat.update({f"eval.{k}": v for k, v in used.items()})
         controller = str(flat.get("controller.name", "?"))
-        others = {k for kind, keys in CONTROLLER_KEYS.items() if kind != controller for k in keys}
-        own = set(CONTROLLER_KEYS.get(controller, ()))
+        own = CONTROLLER_KEYS.get(controller)  # None: a kind this code does not know, all its keys count
         # A policy's test from S follows no plan; a given plan makes the planner's settings moot.
         plan_free = controller == "policy" and str(flat.get("eval.start", "S")) == "S"
         out = {}
         for key, value in flat.items():
             if key in EVAL_INERT_KEYS or key.startswith("hydra.") or key == "controller.name":
                 continue
-            if key.startswith("controller.") and (controller in CONTROLLER_KEYS and key[11:] not in own or key[11:] in others):
+            if key.startswith("controller.") and own is not None and key.split(".", 1)[1] not in own:
                 continue
             if key.startswith("planner.") or key == "plan_seed":
                 if plan_free or flat.get("plan"):
