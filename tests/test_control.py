@@ -8,7 +8,7 @@ from leaper.control.controllers import ILQRController, OpenLoopController, make_
 from leaper.control.mujoco_dynamics import MuJoCoDynamics, full_state
 from leaper.envs.mjcf import ModelLayout, build_model
 from leaper.envs.rearrangement import RearrangementEnv, observation
-from leaper.errors import ArtifactError
+from leaper.errors import ArtifactError, ConfigError
 from leaper.learning.scripted import scripted_push_plan
 from leaper.planning.plan import Plan
 from leaper.scene import HAND, TARGET
@@ -203,6 +203,25 @@ def test_receding_horizon_re_solves_from_each_episode_state_and_reports_every_so
         assert s["steps"] == 5 and s["iterations"] <= 2 and s["cost"] <= s["cost_initial"]
         assert s["reason"] in ("converged", "stationary", "stalled_no_descent", "max_iterations")
     assert info["reason"] in ("converged", "stationary", "stalled_no_descent", "max_iterations", "time_limit")
+
+
+def test_windows_track_the_plan_solve_or_the_plan_and_end_on_the_goal_term(scene1, plan1):
+    refs = {}
+    for ref in ("solve", "plan"):
+        ctrl = ILQRController(scene1, plan1, ControllerConfig(name="ilqr", iterations=2, replan_every=5, window=5, window_reference=ref),
+                              horizon=15)
+        X, U = (ctrl.cost.x_ref, ctrl.cost.u_ref) if ref == "plan" else (ctrl.result.X, ctrl.result.U)
+        mid = ctrl.window_cost(5)
+        np.testing.assert_array_equal(mid.x_ref, X[5:11])
+        np.testing.assert_array_equal(mid.u_ref, U[5:10])
+        end = ctrl.window_cost(12)  # the last window: 3 steps, the task's terminal term on the goal centre
+        assert end.horizon == 3
+        np.testing.assert_array_equal(end.x_ref[-1], ctrl.cost.x_ref[15])
+        np.testing.assert_array_equal(end.Q_f, ctrl.cost.Q_f)
+        refs[ref] = mid.u_ref
+    assert not np.allclose(refs["solve"], refs["plan"])  # the solve moved the controls: the two references differ
+    with pytest.raises(ConfigError, match="window_reference"):
+        ControllerConfig(name="ilqr", window_reference="optimum").validate()
 
 
 def test_receding_horizon_skips_the_padding_of_a_partial_batch(scene1, plan1):

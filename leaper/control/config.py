@@ -37,6 +37,10 @@ class ControllerConfig:
     replan_every: int = 0
     window: int = 15
     window_iterations: int = 3
+    # What the windows track: solve = the plan solve's optimum (X*, U*), warm-started from it; plan = the plan itself
+    # (its states and controls, as the plan solve's cost does). Where the plan solve stalls far from the plan (Env 3:
+    # 1.56 M -> 1.41 M), X* is a trajectory that fails, and windows tracking it converge around it at once.
+    window_reference: str = "solve"
     # Weights (see tracking_cost). The quasistatic plan's hand path is only a means: replayed in MuJoCo
     # it leaves the target 13.5 cm from the goal even in nominal physics, so tracking it tightly (or
     # the cubes' planned poses) pins iLQR to a failing trajectory; the target's path and the goal matter.
@@ -69,6 +73,8 @@ class ControllerConfig:
         if self.replan_every < 0 or self.window < 1 or self.window_iterations < 1:
             raise ConfigError(f"controller.replan_every={self.replan_every}, window={self.window}, window_iterations="
                               f"{self.window_iterations}: need replan_every >= 0 (0 = off), window >= 1, window_iterations >= 1")
+        if self.window_reference not in ("solve", "plan"):
+            raise ConfigError(f"controller.window_reference={self.window_reference!r}: must be solve (the plan solve's optimum) or plan")
         if self.linearization not in ("step", "chain"):
             raise ConfigError(f"controller.linearization={self.linearization!r}: must be step or chain")
         if not 0 < self.fd_eps < 1e-2:

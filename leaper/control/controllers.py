@@ -149,7 +149,7 @@ class ILQRController:
     initialised with the plan's controls (the paper's baseline). With `replan_every` = k > 0, every
     k steps each episode re-solves the next `window` steps from its current MuJoCo state (still on
     the nominal model: no privileged physics), warm-started from its previous window (then the plan
-    solve), tracking the plan solve's optimum (X*, U*) with the same weights and, as terminal
+    solve), tracking the plan solve's optimum (X*, U*) (or, with `window_reference=plan`, the plan) with the same weights and, as terminal
     weight, the plan solve's cost-to-go Hessian at the window's end (the real goal term when the
     window reaches the episode's end). Every solve is recorded (`info()`).
     """
@@ -193,21 +193,28 @@ class ILQRController:
         out["act_seconds_per_episode"] = self.act_seconds / max(1, self.episodes)  # per evaluated episode (padding is skipped)
         return out
 
-    def _solve_window(self, t: int, x: np.ndarray, previous: tuple[int, ILQRResult] | None) -> ILQRResult:
+    def window_cost(self, t: int) -> QuadraticCost:
+        """The cost of the window solved at step t: the next `window` steps (fewer at the end) around the reference
+        `cfg.window_reference` (the plan solve's optimum, or the plan), with the plan solve's cost-to-go Hessian as
+        terminal weight, or the task's own terminal term (goal centre) when the window reaches the episode's end."""
         T = len(self.result.U)
         H = min(self.cfg.window, T - t)
-        U_nom, X_nom = self.result.U, self.result.X
-        u_init = U_nom[t : t + H].copy()
-        if previous is not None:  # warm start: the rest of the previous window, then the plan solve
-            t0, r = previous
-            rest = r.U[t - t0 :][:H]
-            u_init[: len(rest)] = rest
-        x_ref = X_nom[t : t + H + 1].copy()
-        if t + H == T:  # the window reaches the end: the task's own terminal term (goal centre)
+        X_ref, U_ref = (self.cost.x_ref, self.cost.u_ref) if self.cfg.window_reference == "plan" else (self.result.X, self.result.U)
+        x_ref = X_ref[t : t + H + 1].copy()
+        if t + H == T:
             x_ref[-1], Q_f = self.cost.x_ref[T], self.cost.Q_f
         else:
             Q_f = self.result.Vxx[t + H] if self.result.Vxx is not None else self.cost.Q[t + H]
-        cost = QuadraticCost(Q=self.cost.Q[t : t + H], R=self.cost.R[t : t + H], Q_f=Q_f, x_ref=x_ref, u_ref=U_nom[t : t + H])
+        return QuadraticCost(Q=self.cost.Q[t : t + H], R=self.cost.R[t : t + H], Q_f=Q_f, x_ref=x_ref, u_ref=U_ref[t : t + H])
+
+    def _solve_window(self, t: int, x: np.ndarray, previous: tuple[int, ILQRResult] | None) -> ILQRResult:
+        cost = self.window_cost(t)
+        H = cost.horizon
+        u_init = cost.u_ref.copy()
+        if previous is not None:  # warm start: the rest of the previous window, then the reference's controls
+            t0, r = previous
+            rest = r.U[t - t0 :][:H]
+            u_init[: len(rest)] = rest
         r = ilqr(self.dynamics, cost, x, u_init, max_iterations=self.cfg.window_iterations, tol=self.cfg.tol,
                  u_min=-self.limits, u_max=self.limits, regularization=self.cfg.regularization)
         self.window_solves.append({"t": t, "steps": H, **r.summary()})
