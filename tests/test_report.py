@@ -9,6 +9,7 @@ import pytest
 import yaml
 
 from leaper.analysis import aggregate as agg
+from leaper.analysis.report import compose_report
 from leaper.analysis.runs import find_runs
 
 
@@ -282,9 +283,8 @@ def test_evaluations_of_other_settings_are_never_pooled_into_one_cell(tmp_path):
             cells[("env1", "ilqr [controller.replan_every=5, controller.window=61]")].episodes) == (56, 100)
     assert cells[("env1", "policy [eval.action_delay=0]")].episodes == 200 and len(cells) == 4
 
-    r = subprocess.run([sys.executable, "-m", "leaper.cli.main", "report", str(tmp_path)], capture_output=True, text=True, timeout=120)
-    assert r.returncode == 0, r.stderr
-    row = next(line for line in (tmp_path / "report" / "report.md").read_text().splitlines() if line.startswith("| env1 | — (paper 0.00) | 0.02 ["))
+    md = compose_report([tmp_path]).markdown
+    row = next(line for line in md.splitlines() if line.startswith("| env1 | — (paper 0.00) | 0.02 ["))
     assert ("0.02 [0.01, 0.06], n=100 (replan_every=0, window=15); 0.56 [0.48, 0.64], n=100 (replan_every=5, window=61) (paper 0.78)"
             in row)
     assert "0.90 [0.86, 0.93], n=200 (action_delay=0); 0.40 [0.32, 0.48], n=100 (action_delay=2) (paper 1.00)" in row
