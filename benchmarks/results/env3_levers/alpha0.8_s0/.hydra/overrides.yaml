@@ -1,0 +1,9 @@
+- env=env3
+- reset.plan=/work/runs-3fb925d/outputs/plan_env3_qs/plan.npz
+- reset.plan_sampling=uniform
+- reset.alpha=0.8
+- seed=0
+- train.torch_threads=1
+- env.physics.threads=1
+- progress=false
+- train.episodes=1500
