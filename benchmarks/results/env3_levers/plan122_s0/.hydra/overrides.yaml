@@ -1,0 +1,7 @@
+- env=env3
+- reset=leaper
+- reset.plan=outputs/plan_env3_qs_a6/plan.npz
+- seed=0
+- train.torch_threads=1
+- env.physics.threads=1
+- progress=false
