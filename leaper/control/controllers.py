@@ -149,9 +149,10 @@ class ILQRController:
     initialised with the plan's controls (the paper's baseline). With `replan_every` = k > 0, every
     k steps each episode re-solves the next `window` steps from its current MuJoCo state (still on
     the nominal model: no privileged physics), warm-started from its previous window (then the plan
-    solve), tracking the plan solve's optimum (X*, U*) (or, with `window_reference=plan`, the plan) with the same weights and, as terminal
-    weight, the plan solve's cost-to-go Hessian at the window's end (the real goal term when the
-    window reaches the episode's end). Every solve is recorded (`info()`).
+    solve), tracking the plan solve's optimum (X*, U*), or with `window_reference=plan` the plan
+    itself, with the same weights and, as terminal weight, the plan solve's cost-to-go Hessian at
+    the window's end (the real goal term when the window reaches the episode's end). Every solve is
+    recorded (`info()`).
     """
 
     name = "ilqr"
