@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from leaper.analysis import aggregate as agg
-from leaper.analysis.runs import Run, base_of, display_path, find_runs, natural_key
+from leaper.analysis.runs import Run, base_of, display_path, find_runs, natural_key, variant_of
 from leaper.errors import ArtifactError
 from leaper.stats import mean_ci
 
@@ -103,6 +103,12 @@ def _short_keys(variant: str) -> str:
     return re.sub(r"(?<![\w.])(?:\w+\.)+(\w+=)", r"\1", variant)
 
 
+def _variant_suffix(method: str) -> str:
+    """` (plan_sampling=frontier)` for a variant's label, "" for a base method: how the tables name a variant's value."""
+    v = variant_of(method)
+    return f" ({_short_keys(v)})" if v else ""
+
+
 def headline_lines(train: list[Run], threshold: float = 0.8) -> list[str]:
     """The README's results table: per env, final success and episodes to `threshold` of HER, QS LeaPER and
     Weld LeaPER, next to the paper's. A method's variants (runs of other settings, named by `label_variants`)
@@ -119,7 +125,7 @@ def headline_lines(train: list[Run], threshold: float = 0.8) -> list[str]:
         for base in HEADLINE_METHODS:
             finals, firsts = [], []
             for m in sorted({r.method for r in runs if base_of(r.method) == base}):
-                v = f" ({_short_keys(m[len(base) + 2:-1])})" if m != base else ""
+                v = _variant_suffix(m)
                 finals.append(_final_cell([r for r in runs if r.method == m], several) + v)
                 e = to_x[(env, m)]
                 reached = f" ({e.reached} of {len(e.per_seed)} seeds reached)" if 0 < e.reached < len(e.per_seed) else ""
@@ -296,8 +302,7 @@ def _markdown(runs: list[Run], threshold: float, paths, headline: list[str]) -> 
                 paper = PAPER_TABLE.get(env, (None,) * 3)[k]
                 ref = f" (paper {paper:.2f})" if paper is not None else ""
                 # The controller's evaluations of other settings (variants) each get their own value, with their settings.
-                values = [f"{c.rate:.2f} [{c.ci90[0]:.2f}, {c.ci90[1]:.2f}], n={c.episodes}"
-                          + (f" ({_short_keys(m[len(key) + 2:-1])})" if m != key else "")
+                values = [f"{c.rate:.2f} [{c.ci90[0]:.2f}, {c.ci90[1]:.2f}], n={c.episodes}{_variant_suffix(m)}"
                           for (e, m), c in sorted(cells.items(), key=lambda kv: natural_key(kv[0][1])) if e == env and base_of(m) == key]
                 row.append("; ".join(values) + ref if values else f"—{ref}")
             lines.append(f"| {env} | " + " | ".join(row) + " |")

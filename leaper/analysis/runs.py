@@ -68,6 +68,12 @@ def base_of(method: str) -> str:
     return method.split(" [", 1)[0]
 
 
+def variant_of(method: str) -> str:
+    """The variant of a label made by `method_label` ("QS LeaPER [agent.action_l2=0.05]" -> "agent.action_l2=0.05"; "" for none)."""
+    base = base_of(method)
+    return method[len(base) + 2 : -1] if method != base else ""
+
+
 @dataclass
 class Run:
     path: Path
