@@ -221,6 +221,30 @@ def test_where_the_plan_came_from_names_a_variant_only_within_a_method(tmp_path)
     assert methods["weld"] == "Weld LeaPER"
 
 
+def test_a_run_given_the_plan_it_would_have_planned_pools_with_runs_that_planned_their_own(tmp_path):
+    """Seed 0 given `leaper plan seed=0`'s plan by path follows the protocol of seed 1, which planned its own (one
+    curve, one mean); a plan of another seed, env, contact model or planner setting stays a variant of its own."""
+    planner = {"contact": "quasistatic", "algorithm": "rrt", "attempts": 1, "time_limit": 60.0}
+
+    def lea(name, seed, plan_meta=None):
+        cfg = {"env": {"name": "env2"}, "reset": {"alpha": 0.5, "plan": None if plan_meta is None else "/plans/p/plan.npz"},
+               "planner": planner, "seed": seed}
+        files = {"metrics.csv": metrics_csv([0.5]), "eval.json": eval_json("env2", "policy", 0.5)}
+        meta = {"env": "env2", "contact": "quasistatic", "seed": seed, "steps": 134, "planner": {**planner, "time_limit": 300.0}}
+        files["plan.json"] = json.dumps({**meta, **(plan_meta or {})})  # a train run keeps the plan.json of the plan it used
+        make_run(tmp_path / name, "train", cfg, files)
+
+    lea("own_s1", 1)
+    lea("given_s0", 0, {})  # its own seed and settings; only the (inert) time limit differs
+    lea("other_seed", 0, {"seed": 3})
+    lea("other_env", 0, {"env": "env1"})
+    lea("other_setting", 0, {"planner": {**planner, "attempts": 8}})
+    lea("other_contact", 0, {"planner": {**planner, "contact": "weld"}, "contact": "quasistatic"})
+    methods = {r.path.name: r.method for r in find_runs([tmp_path])}
+    assert methods["own_s1"] == methods["given_s0"] == "QS LeaPER [reset.plan=planner]"
+    assert {methods[k] for k in ("other_seed", "other_env", "other_setting", "other_contact")} == {"QS LeaPER [reset.plan=134 steps]"}
+
+
 def test_a_run_that_sets_a_key_older_runs_lack_is_told_apart_from_them(tmp_path):
     """Runs from before agent.n_step existed behaved as n_step=1: a new n_step=1 run joins them, n_step=3 does not."""
     def her(name, **agent):

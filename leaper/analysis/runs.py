@@ -198,13 +198,29 @@ class Run:
         return out
 
     def _plan_label(self) -> str:
-        """reset.plan as a label: the plan's steps (from the plan.json the run keeps), or `planner`."""
+        """reset.plan as a label: `planner` when the run planned its own plan, or was given the plan it would have
+        planned (see `_plan_is_own`); else the given plan's steps (from the plan.json the run keeps)."""
         if not self.config.get("reset", {}).get("plan"):
             return "planner"
         try:
-            return f"{json.loads((self.path / 'plan.json').read_text())['steps']} steps"
-        except (OSError, KeyError, json.JSONDecodeError):
+            meta = json.loads((self.path / "plan.json").read_text())
+        except (OSError, json.JSONDecodeError):
             return Path(str(self.config["reset"]["plan"])).parent.name or "given"
+        return "planner" if self._plan_is_own(meta) else f"{meta.get('steps', '?')} steps"
+
+    def _plan_is_own(self, meta: dict[str, Any]) -> bool:
+        """Whether a given plan (its plan.json `meta`) is the one this run would have planned without it: planned
+        for the run's env with the run's seed and planner settings, contact model included (less the other INERT_KEYS
+        ones, e.g. the time limit).
+        Such a run follows the protocol of runs that plan their own (a plan made once by `leaper plan` and shared by
+        path), so a report must not tell it apart."""
+        planner = meta.get("planner")
+        if not isinstance(planner, dict) or meta.get("env") != self.env or meta.get("seed") != self.seed:
+            return False
+        inert = INERT_KEYS - {"planner.contact"}
+        own = {k: v for k, v in flatten({"planner": self.config.get("planner", {})}).items() if k not in inert}
+        used = {k: v for k, v in flatten({"planner": planner}).items() if k not in inert}
+        return bool(own) and all(setting_text(used.get(k)) == setting_text(v) for k, v in own.items())
 
     def _plan_contact(self) -> str | None:
         plan = self.config.get("reset", {}).get("plan")
