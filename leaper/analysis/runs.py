@@ -84,6 +84,7 @@ class Run:
     info: dict[str, Any] = field(default_factory=dict)  # run.json: command, status, wall_s, ...
     variant: str = ""  # settings that set this run apart from other runs of its env and command (see label_variants)
     _metrics: list[dict[str, float]] | None = field(default=None, repr=False, compare=False)
+    _json: dict[str, dict[str, Any]] = field(default_factory=dict, repr=False, compare=False)
 
     @property
     def wall_s(self) -> float | None:
@@ -122,7 +123,11 @@ class Run:
         return not self.problems
 
     def json(self, name: str) -> dict[str, Any]:
-        return json.loads((self.path / name).read_text())
+        """A JSON artifact of the run (eval.json, plan.json), parsed once per Run: a report reads eval.json for the
+        variant labels, the success table and the settings table. Shared between callers: read it, do not edit it."""
+        if name not in self._json:
+            self._json[name] = json.loads((self.path / name).read_text())
+        return self._json[name]
 
     def metrics(self) -> list[dict[str, float]]:
         """metrics.csv's rows, read once per Run (a report asks for them per table and figure). Copies: callers may edit."""
@@ -203,7 +208,7 @@ class Run:
         if not self.config.get("reset", {}).get("plan"):
             return "planner"
         try:
-            meta = json.loads((self.path / "plan.json").read_text())
+            meta = self.json("plan.json")
         except (OSError, json.JSONDecodeError):
             return Path(str(self.config["reset"]["plan"])).parent.name or "given"
         return "planner" if self._plan_is_own(meta) else f"{meta.get('steps', '?')} steps"
