@@ -6,7 +6,6 @@ import json
 from pathlib import Path
 
 import numpy as np
-
 import pytest
 
 from leaper.control.config import EvalConfig
@@ -27,8 +26,8 @@ def test_a_shipped_policy_repeats_its_final_evaluation(name, env, recorded):
     """Episode for episode, to floating-point differences between CPUs: on the CPU that trained a policy its evaluation
     repeats bit for bit, but on another (an AMD EPYC against an Intel Xeon VM) torch's and libm's kernels round
     differently and a few chaotic episodes end the other way (Env 1: 99 of 100 episodes end as recorded, Env 2: 94;
-    success 0.90 and 0.77 against 0.91 and 0.81). So: most episodes end as recorded, and the typical episode ends
-    where it did to within a micrometre's scale. A broken policy, normaliser or scene agrees with neither (a policy
+    success 0.90 and 0.77 against 0.91 and 0.81). So: most episodes end as recorded, and the median episode ends
+    within 0.1 mm of where it did (seen: under a micrometre). A broken policy, normaliser or scene agrees with neither (a policy
     that fails everything would still match Env 2's 19 recorded failures, far below 90)."""
     path = POLICIES / name
     assert path.stat().st_size < 2_000_000  # a policy file, not a training checkpoint
