@@ -312,3 +312,24 @@ def test_evaluations_of_other_settings_are_never_pooled_into_one_cell(tmp_path):
     assert ("0.02 [0.01, 0.06], n=100 (replan_every=0, window=15); 0.56 [0.48, 0.64], n=100 (replan_every=5, window=61) (paper 0.78)"
             in row)
     assert "0.90 [0.86, 0.93], n=200 (action_delay=0); 0.40 [0.32, 0.48], n=100 (action_delay=2) (paper 1.00)" in row
+
+
+def test_a_setting_that_varies_only_within_another_method_does_not_label_runs_at_its_default(tmp_path):
+    """QS runs with uniform and frontier plan sampling beside one Weld run at the default (the Env 2 headline): the
+    QS runs are told apart, the Weld run stays plain "Weld LeaPER"; a run away from a default is always labelled."""
+    def lea(name, contact, sampling, l2=0.05):
+        cfg = {"env": {"name": "env2"}, "reset": {"alpha": 0.5, "plan": None, "plan_sampling": sampling},
+               "planner": {"contact": contact}, "agent": {"action_l2": l2}, "seed": 0}
+        make_run(tmp_path / name, "train", cfg, {"metrics.csv": metrics_csv([0.5]), "eval.json": eval_json("env2", "policy", 0.5)})
+
+    lea("qs_uniform", "quasistatic", "uniform")
+    lea("qs_frontier", "quasistatic", "frontier")
+    lea("weld", "weld", "uniform")
+    methods = {r.path.name: r.method for r in find_runs([tmp_path])}
+    assert methods == {"qs_uniform": "QS LeaPER [reset.plan_sampling=uniform]", "qs_frontier": "QS LeaPER [reset.plan_sampling=frontier]",
+                       "weld": "Weld LeaPER"}
+    lea("weld_frontier", "weld", "frontier", l2=1.0)  # now Weld runs differ in both settings, QS runs in one
+    methods = {r.path.name: r.method for r in find_runs([tmp_path])}
+    assert methods["weld"] == "Weld LeaPER [agent.action_l2=0.05, reset.plan_sampling=uniform]"
+    assert methods["weld_frontier"] == "Weld LeaPER [agent.action_l2=1.0, reset.plan_sampling=frontier]"
+    assert methods["qs_uniform"] == "QS LeaPER [reset.plan_sampling=uniform]"  # at the l2 default, its method all at it

@@ -316,7 +316,9 @@ def schema_defaults(command: str = "train") -> dict[str, str]:
 
 def label_variants(runs: list[Run]) -> None:
     """Set each train run's `variant`: its values of the settings that differ between train runs of its env;
-    and each eval run's: those that differ between eval runs of its env and controller.
+    and each eval run's: those that differ between eval runs of its env and controller. Of those, a run names the
+    ones that differ between runs of its own method, and the ones it sets away from the default (so a method's
+    unlabelled runs are at the defaults; runs of different settings never share a label).
 
     A key that some runs lack (they ran before it existed) varies if another run sets it to anything but
     today's default; the runs at the default are then not labelled with it, so they stay with the older runs
@@ -341,10 +343,14 @@ def label_variants(runs: list[Run]) -> None:
 
         varying = [k for k in keys if k not in PER_METHOD_KEYS and varies(k, group)]
         for run, s in group:
+            same = [(r, t) for r, t in group if r.base_method == run.base_method]
             # Where the plan came from differs between contact models by construction (each has its own plan),
             # so it names a variant only among runs of the same method.
-            own = [k for k in PER_METHOD_KEYS if varies(k, [(r, t) for r, t in group if r.base_method == run.base_method])]
-            run.variant = ", ".join(f"{k}={s[k]}" for k in sorted(varying + own)
+            own = [k for k in PER_METHOD_KEYS if varies(k, same)]
+            # A setting that varies only across methods (QS runs with and without the frontier curriculum beside
+            # one Weld run) labels only the runs away from its default: unlabelled means "at the defaults".
+            named = [k for k in varying if k in s and (s[k] != defaults_of.get(k) or varies(k, same))]
+            run.variant = ", ".join(f"{k}={s[k]}" for k in sorted(named + own)
                                     if k in s and not (k in lacking and s[k] == defaults_of.get(k)))
 
 

@@ -42,14 +42,19 @@ def plot_learning_curves(curves: list[agg.Curve], out: Path, name: str = "learni
     envs = sorted({c.env for c in curves})
     # Each panel has its own methods (and variants), so each gets its own legend, below it.
     entries = max(sum(c.env == env for c in curves) for env in envs)
-    fig, axes = plt.subplots(1, len(envs), figsize=(4.6 * len(envs), 3.4 + 0.2 * entries), squeeze=False)
+    # Wide enough for the longest legend entry (7 pt text, ~0.055 in a character), so legends never overlap.
+    width = max(4.6, 0.055 * max(len(f"{c.method} (n={c.seeds})") for c in curves) + 0.6)
+    fig, axes = plt.subplots(1, len(envs), figsize=(width * len(envs), 3.4 + 0.2 * entries), squeeze=False)
     for ax, env in zip(axes[0], envs):
         variants: dict[str, int] = {}
         for c in sorted((c for c in curves if c.env == env), key=lambda c: _order(c.method)):
-            # One colour per method in every panel (the paper's figure); a method's variants differ by line style.
-            colour, style = f"C{_order(c.method)[0]}", ["-", "--", ":", "-."][variants.setdefault(base_of(c.method), 0) % 4]
+            # One colour per method in every panel (the paper's figure); a method's variants differ by line style,
+            # and past four by a marker too, so no two curves of a panel look alike.
+            k = variants.setdefault(base_of(c.method), 0)
             variants[base_of(c.method)] += 1
-            ax.plot(c.episodes, c.mean, color=colour, linestyle=style, label=f"{c.method} (n={c.seeds})")
+            colour, style, marker = f"C{_order(c.method)[0]}", ["-", "--", ":", "-."][k % 4], ["", "o", "s", "^", "v", "D"][k // 4 % 6]
+            ax.plot(c.episodes, c.mean, color=colour, linestyle=style, marker=marker or None, markersize=3,
+                    markevery=max(1, len(c.episodes) // 10), label=f"{c.method} (n={c.seeds})")
             ax.fill_between(c.episodes, np.clip(c.low, 0, 1), np.clip(c.high, 0, 1), color=colour, alpha=0.2)  # a rate's band: in [0, 1]
         ax.set_title(env)
         ax.set_xlabel("training episodes")
