@@ -98,3 +98,17 @@ def test_an_unknown_user_scene_lists_what_the_search_path_holds(tmp_path):
     line = one_line_error(leaper(["plan", "--config-dir", str(scenes), "env=cornr"], tmp_path))
     assert "env=cornr: unknown option; available: " in line and "corner" in line and "env1" in line
     assert not (tmp_path / "outputs").exists()
+
+
+def test_the_readmes_scene_example_is_the_scene_tested_end_to_end(tmp_path):
+    """README.md's "Add your own scene" file composes to the scene the end-to-end test above plans, trains and
+    evaluates (less its one physics thread), so the example a user copies is one that is known to work."""
+    from leaper.config import scene_config
+
+    readme = (Path(__file__).parents[1] / "README.md").read_text()
+    block = readme.split("# myscenes/env/mine.yaml\n", 1)[1].split("```", 1)[0]
+    mine = tmp_path / "readme" / "env" / "mine.yaml"
+    mine.parent.mkdir(parents=True)
+    mine.write_text(block)
+    tested = scene_config(write_scene(tmp_path / "tested", name="mine"), ["env.physics.threads=1"])
+    assert scene_config(mine, ["env.physics.threads=1"]) == tested
