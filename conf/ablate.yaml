@@ -27,5 +27,5 @@ hydra:
         leaper ablate                                  # all three panels, default budget
         leaper ablate ablate.panels=[b] ablate.seeds=2
 
-      Run folder: hydra.run.dir=<dir>; sweeps: -m with hydra/launcher=joblib|submitit_local|slurm|ray.
+      Run folder: hydra.run.dir=<dir>; sweeps: -m with hydra/launcher=parallel|local|slurm|ray_cluster (conf/hydra/launcher/).
       Powered by Hydra (https://hydra.cc). Use --hydra-help to view Hydra specific help.

@@ -21,5 +21,5 @@ hydra:
         leaper eval -m controller=open_loop,ilqr env=env1,env2,env3
         leaper eval --config-dir ~/my_scenes env=mine checkpoint=<its train run> env.randomisation.enabled=false
 
-      Run folder: hydra.run.dir=<dir>; sweeps: -m with hydra/launcher=joblib|submitit_local|slurm|ray.
+      Run folder: hydra.run.dir=<dir>; sweeps: -m with hydra/launcher=parallel|local|slurm|ray_cluster (conf/hydra/launcher/).
       Powered by Hydra (https://hydra.cc). Use --hydra-help to view Hydra specific help.

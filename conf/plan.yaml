@@ -17,8 +17,8 @@ hydra:
       Examples:
         leaper plan env=env2 planner.contact=weld seed=3
         leaper plan env=env3 planner.algorithm=kpiece planner.time_limit=120
-        leaper plan -m env=env1,env2,env3 planner.contact=quasistatic,weld seed=0,1,2 hydra/launcher=joblib
+        leaper plan -m env=env1,env2,env3 planner.contact=quasistatic,weld seed=0,1,2 hydra/launcher=parallel
         leaper plan --config-dir ~/my_scenes env=mine planner.contact=weld   # your scene: ~/my_scenes/env/mine.yaml
 
-      Run folder: hydra.run.dir=<dir>; sweeps: -m with hydra/launcher=joblib|submitit_local|slurm|ray.
+      Run folder: hydra.run.dir=<dir>; sweeps: -m with hydra/launcher=parallel|local|slurm|ray_cluster (conf/hydra/launcher/).
       Powered by Hydra (https://hydra.cc). Use --hydra-help to view Hydra specific help.

@@ -20,7 +20,7 @@ hydra:
       Examples:
         leaper train                                   # LeaPER (alpha 0.5) on Env 1, 5000 episodes
         leaper train env=env2 reset=her seed=3             # vanilla HER baseline
-        leaper train -m seed=0,1,2,3 reset.alpha=0,0.5 hydra/launcher=joblib
+        leaper train -m seed=0,1,2,3 reset.alpha=0,0.5 hydra/launcher=parallel
 
-      Run folder: hydra.run.dir=<dir>; sweeps: -m with hydra/launcher=joblib|submitit_local|slurm|ray.
+      Run folder: hydra.run.dir=<dir>; sweeps: -m with hydra/launcher=parallel|local|slurm|ray_cluster (conf/hydra/launcher/).
       Powered by Hydra (https://hydra.cc). Use --hydra-help to view Hydra specific help.

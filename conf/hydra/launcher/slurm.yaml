@@ -1,7 +1,7 @@
 # Slurm through submitit: `leaper train -m hydra/launcher=slurm hydra.launcher.partition=<p> seed=0,1,2,...`
 # Each job is one Slurm array task in its own sweep subfolder. On preemption or timeout submitit
 # requeues the job (up to max_num_timeout times) into the same folder, and `leaper train` resumes
-# from that folder's last checkpoint (train.resume=auto, the default).
+# from that folder's last checkpoint (train.auto_resume=true, the default).
 defaults:
   - submitit_slurm
   - _self_
