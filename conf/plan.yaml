@@ -3,8 +3,8 @@
 defaults:
   - plan_schema           # the typed schema (leaper/config.py): every key, its type and default
   - common/hydra          # run and sweep folders shared by every command (conf/common/hydra.yaml)
-  - env: env1              # scene: env1 | env2 | env3
   - planner: pcrrt         # planner settings (planner.contact=quasistatic|weld|dynamic)
+  - env: env1              # scene: env1 | env2 | env3; after planner, so a scene may choose its planner (env3 does)
   - _self_
 hydra:
   job:

@@ -3,8 +3,8 @@
 defaults:
   - train_schema           # the typed schema (leaper/config.py): every key, its type and default
   - common/hydra          # run and sweep folders shared by every command (conf/common/hydra.yaml)
-  - env: env1              # scene: env1 | env2 | env3
   - planner: pcrrt         # used when reset.plan is not given: the plan is made (or found in the cache) first
+  - env: env1              # scene: env1 | env2 | env3; after planner, so a scene may choose its planner (env3 does)
   - reset: leaper          # reset distribution: leaper (alpha 0.5) | her (alpha 0)
   - agent: ddpg_her        # learner hyperparameters
   - method: null           # method=her|qs_leaper|weld_leaper: the paper's three methods as one choice (conf/method/)

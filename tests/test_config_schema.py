@@ -92,6 +92,24 @@ def test_a_scene_file_with_a_bad_key_or_value_is_refused_naming_the_file(tmp_pat
     assert cfg.env.name == "mine" and cfg.env.horizon == 50 and len(cfg.env.hand.boxes) == 3  # the rest from the base scene
 
 
+def test_a_scene_file_may_choose_its_planner_and_the_command_line_still_wins(tmp_path):
+    """Env 3's wall defeats RRT in 60 s, so its scene file chooses KPIECE1 (300 s); a user's scene can do the same."""
+    from leaper.cli.common import typed_jobs
+
+    for command, schema in (("plan", PlanCommand), ("train", TrainCommand), ("eval", EvalCommand)):
+        planner = lambda *argv: typed_jobs(command, schema, list(argv))[0].planner  # noqa: E731
+        assert (planner("env=env3").algorithm, planner("env=env3").time_limit) == ("kpiece", 300.0), command
+        assert (planner("env=env1").algorithm, planner("env=env2").algorithm) == ("rrt", "rrt"), command
+        assert planner("env=env3", "planner=pcrrt").algorithm == "rrt", command  # the command line wins
+        assert planner("env=env3", "planner.time_limit=20").time_limit == 20.0, command
+    assert [j.planner.algorithm for j in typed_jobs("train", TrainCommand, ["-m", "method=her,weld_leaper", "env=env3"])] == ["kpiece"] * 2
+    (tmp_path / "env").mkdir()
+    (tmp_path / "env" / "mine.yaml").write_text(
+        "defaults:\n  - base_scene\n  - override /planner@_global_.planner: kpiece\n  - _self_\n"
+        "name: mine\ngoal: {position: [0.5, 0.6]}\ncubes:\n  others: [[0.3, 0.3, 0.0], [0.7, 0.5, 0.0]]\n")
+    assert typed_jobs("plan", PlanCommand, ["--config-dir", str(tmp_path), "env=mine"])[0].planner.algorithm == "kpiece"
+
+
 def test_the_papers_three_methods_are_one_group_to_sweep_over():
     from leaper.cli.common import typed_jobs
 

@@ -4,6 +4,9 @@
 # right, y away from the robot; metres, radians.
 defaults:
   - base_scene             # the typed base scene: every key, its type and default
+  # RRT (the paper's planner) finds no quasi-static plan round this wall in 60 s; KPIECE1 does (25-90 s here).
+  # A scene file can choose its planner like this; `planner=pcrrt` on the command line still wins.
+  - override /planner@_global_.planner: kpiece
   - _self_
 name: env3                 # scene name, stored in plans, checkpoints and eval.json
 cubes:
