@@ -228,15 +228,17 @@ class Run:
         return bool(own) and all(setting_text(used.get(k)) == setting_text(v) for k, v in own.items())
 
     def _plan_contact(self) -> str | None:
+        """The contact model of the plan the run trained from: the given plan's plan.json, else the run's own copy."""
         plan = self.config.get("reset", {}).get("plan")
-        candidates = [Path(plan).with_suffix(".json")] if plan else []
-        candidates.append(self.path / "plan.json")  # a train run may keep a copy of the plan it used
-        for c in candidates:
+        if plan:
             try:
-                return json.loads(c.read_text()).get("contact")
+                return json.loads(Path(plan).with_suffix(".json").read_text()).get("contact")
             except (OSError, json.JSONDecodeError):
-                continue
-        return None
+                pass
+        try:  # a train run keeps a copy of the plan it used (parsed once, shared with `_plan_label`)
+            return self.json("plan.json").get("contact")
+        except (OSError, json.JSONDecodeError):
+            return None
 
 
 def _num(v: str) -> float:
