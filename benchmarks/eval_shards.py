@@ -31,10 +31,13 @@ def load(path: str) -> dict:
     return json.loads((p / "eval.json" if p.is_dir() else p).read_text())
 
 
-def _comparable(settings: dict) -> dict:
+def _comparable(settings: dict, controller: str) -> dict:
     """A shard's settings less what differs between shards of one evaluation; a plan is compared by what it is
-    (env, contact, seed, steps, goal distance), not by the path it was read from (a copy is the same plan)."""
-    out = {k: v for k, v in settings.items() if k not in PER_SHARD}
+    (env, contact, seed, steps, goal distance), not by the path it was read from (a copy is the same plan).
+    The batch size counts only for a policy, whose batched float32 forward pass rounds by batch size (EvalConfig.num_envs);
+    open-loop and iLQR compute each env's action on its own in float64 (Env 1 iLQR: batch 12 and 20 bitwise equal), and
+    `leaper eval` runs a last shard of fewer episodes than num_envs as a smaller batch."""
+    out = {k: v for k, v in settings.items() if k not in PER_SHARD and not (k == "num_envs" and controller != "policy")}
     if isinstance(out.get("plan"), dict):
         out["plan"] = {k: v for k, v in out["plan"].items() if k != "path"}
     return out
@@ -44,13 +47,13 @@ def pool(shards: list[dict]) -> dict:
     """One evaluation from its shards; ValueError when they are not shards of one evaluation."""
     first = shards[0]
     same = {k: first[k] for k in ("controller", "env", "seed")}
-    settings = _comparable(first["settings"])
+    settings = _comparable(first["settings"], first["controller"])
     episodes: dict[int, dict] = {}
     repeated = []
     for s in shards:
         if {k: s[k] for k in same} != same:
             raise ValueError(f"not one evaluation: {({k: s[k] for k in same})} vs {same}")
-        other = _comparable(s["settings"])
+        other = _comparable(s["settings"], s["controller"])
         if other != settings:
             diff = sorted(k for k in set(other) | set(settings) if other.get(k) != settings.get(k))
             raise ValueError(f"not one evaluation: settings differ in {', '.join(diff)}")

@@ -67,6 +67,10 @@ def test_eval_shards_pool_into_one_evaluation_and_refuse_anything_else():
     with pytest.raises(ValueError, match="settings differ in randomise"):
         pool([shard(0, [True]), shard(1, [True], randomise=False)])
     assert pool([shard(0, [True]), shard(5, [False])])["episode_ids"] == "0, 5"
+    assert pool([shard(0, [True], num_envs=12), shard(1, [False], num_envs=4)])["episodes"] == 2  # iLQR: batch size inert
+    policy = [{**shard(0, [True], num_envs=12), "controller": "policy"}, {**shard(1, [True], num_envs=4), "controller": "policy"}]
+    with pytest.raises(ValueError, match="settings differ in num_envs"):
+        pool(policy)  # a policy's batched forward pass rounds by batch size
     plan = {"env": "env1", "steps": 61}
     copies = [shard(0, [True], plan={**plan, "path": "a/plan.npz"}), shard(1, [True], plan={**plan, "path": "b/plan.npz"})]
     assert pool(copies)["episodes"] == 2  # one plan read from two places
