@@ -24,15 +24,12 @@ from leaper.errors import PlanningFailed
 
 
 def load_scene(name: str):
-    from omegaconf import OmegaConf
-
-    import leaper.conf
-    from leaper.envs.config import EnvConfig
+    """The scene as `leaper plan env=<name>` composes it (a scene file has a defaults list: Hydra, not a bare merge)."""
+    from leaper.compose import compose_typed
+    from leaper.config import PlanCommand
     from leaper.scene import Scene
 
-    path = os.path.join(os.path.dirname(leaper.conf.__file__), "env", f"{name}.yaml")
-    cfg = OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(EnvConfig), OmegaConf.load(path)))
-    return Scene.from_config(cfg)
+    return Scene.from_config(compose_typed("plan", PlanCommand, [f"env={name}"]).env)
 
 
 def trial(scene, cfg, seed: int) -> dict:

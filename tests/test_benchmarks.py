@@ -76,3 +76,15 @@ def test_eval_shards_pool_into_one_evaluation_and_refuse_anything_else():
     assert pool(copies)["episodes"] == 2  # one plan read from two places
     with pytest.raises(ValueError, match="settings differ in plan"):
         pool([copies[0], shard(1, [True], plan={**plan, "steps": 62})])
+
+
+def test_planning_time_plans_the_shipped_scenes_as_leaper_plan_composes_them():
+    """The benchmark once merged a scene file over the bare schema, which a scene's defaults list broke."""
+    mod = _summary_module("planning_time")
+    scene = mod.load_scene("env3")
+    assert scene.name == "env3" and len(scene.config.walls) == 1
+    from leaper.planning.config import PlannerConfig
+
+    row = mod.trial(mod.load_scene("env1"), PlannerConfig(contact="weld", algorithm="kpiece", time_limit=30.0).validate(), 0)
+    assert row["solved"] and row["steps"] > 0 and row["planning_time_s"] < 30.0
+    assert mod.summary([row], 30.0)["solved_share"] == 1.0
