@@ -4,7 +4,8 @@
 # right, y away from the robot; metres, radians.
 defaults:
   - base_scene             # the typed base scene: every key, its type and default
-  # RRT (the paper's planner) finds no quasi-static plan round this wall in 60 s; KPIECE1 does (25-90 s here).
+  # Round this wall RRT (the paper's planner) needs 11-36 CPU-s for a quasi-static plan and missed OMPL's 60 s wall-clock
+  # limit in 1 of 10 seeds at load 3 (more when loaded); KPIECE1 solved 10 of 10, median 8 CPU-s (docs/benchmarks.md).
   # A scene file can choose its planner like this; `planner=pcrrt` on the command line still wins.
   - override /planner@_global_.planner: kpiece
   - _self_
