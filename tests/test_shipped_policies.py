@@ -18,7 +18,8 @@ POLICIES = Path(__file__).resolve().parents[1] / "policies"
 RESULTS = Path(__file__).resolve().parents[1] / "benchmarks" / "results"
 # (file, env, the eval.json of the training run's final evaluation: 100 episodes, eval seed 1000, randomised physics, from S)
 SHIPPED = [("env1.pt", "env1", RESULTS / "env1_s0" / "leaper" / "eval.json"),
-           ("env2.pt", "env2", RESULTS / "env2_s0" / "leaper" / "eval.json")]
+           ("env2.pt", "env2", RESULTS / "env2_s0" / "leaper" / "eval.json"),
+           ("env3.pt", "env3", RESULTS / "env3_s0" / "leaper" / "eval.json")]
 
 
 @pytest.mark.parametrize("name,env,recorded", SHIPPED)
