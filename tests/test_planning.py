@@ -104,14 +104,14 @@ def test_cache_reuses_a_plan_and_plans_anew_when_scene_or_planner_change(scenes,
     assert len(list(tmp_path.glob("*/plan.npz"))) == 2
 
 
-def test_planner_kpiece_group_selects_kpiece_with_every_other_key_of_pcrrt():
+def test_planner_kpiece_group_selects_kpiece_for_300_s_with_every_other_key_of_pcrrt():
     from leaper.compose import compose_typed
     from leaper.config import PlanCommand
 
     kp = compose_typed("plan", PlanCommand, ["planner=kpiece", "planner.contact=weld"]).planner
     default = compose_typed("plan", PlanCommand, []).planner
-    assert (kp.algorithm, kp.contact, default.algorithm) == ("kpiece", "weld", "rrt")
-    assert replace(kp, algorithm="rrt", contact=default.contact) == default
+    assert (kp.algorithm, kp.contact, kp.time_limit, default.algorithm, default.time_limit) == ("kpiece", "weld", 300.0, "rrt", 60.0)
+    assert replace(kp, algorithm="rrt", contact=default.contact, time_limit=default.time_limit) == default
 
 
 def test_shortcut_removes_a_transit_detour_and_keeps_the_pushes(scenes):
