@@ -137,8 +137,9 @@ class Agent(nn.Module):
         """n gradient steps of `FusedHERDDPGUpdate` on `fused_inputs(batches, n, interleaved)`."""
         return self.fused(*self.fused_inputs(batches, n, interleaved), n)
 
-    def update(self, batch: TensorDictBase) -> dict[str, float]:
-        """One gradient step of actor and critic on a (relabelled) batch: HERDDPGLoss and autograd."""
+    def update(self, batch: TensorDictBase) -> TensorDictBase:
+        """One gradient step of actor and critic on a (relabelled) batch: HERDDPGLoss and autograd; returns the
+        step's loss outputs, detached (the fused path's are no-grad too)."""
         with torch.no_grad():
             self.normalise(batch)
             self.normalise(batch.get("next"))
@@ -148,7 +149,7 @@ class Agent(nn.Module):
         (out["loss_actor"] + out["loss_value"]).backward()  # one backward: see ddpg.py
         self.actor_opt.step()
         self.critic_opt.step()
-        return out
+        return out.detach()
 
     def update_targets(self) -> None:
         self.target_updater.step()
