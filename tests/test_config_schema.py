@@ -93,7 +93,7 @@ def test_a_scene_file_with_a_bad_key_or_value_is_refused_naming_the_file(tmp_pat
 
 
 def test_a_scene_file_may_choose_its_planner_and_the_command_line_still_wins(tmp_path):
-    """Env 3's wall defeats RRT in 60 s, so its scene file chooses KPIECE1 (300 s); a user's scene can do the same."""
+    """RRT often misses 60 s round Env 3's wall on a loaded machine, so its scene file chooses KPIECE1 (300 s); a user's scene can too."""
     from leaper.cli.common import typed_jobs
 
     for command, schema in (("plan", PlanCommand), ("train", TrainCommand), ("eval", EvalCommand)):
