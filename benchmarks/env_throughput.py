@@ -23,8 +23,7 @@ import mujoco
 import numpy as np
 from mujoco import rollout
 
-from leaper.compose import compose_typed
-from leaper.config import PlanCommand
+from leaper.config import scene_config
 from leaper.envs.rearrangement import RearrangementEnv
 from leaper.scene import Scene
 
@@ -45,7 +44,7 @@ def main() -> None:
     ap.add_argument("--batches", default="1,8,32")
     ap.add_argument("--out", default=None)
     args = ap.parse_args()
-    scene = Scene.from_config(compose_typed("plan", PlanCommand, [f"env={args.env}"]).env)
+    scene = Scene.from_config(scene_config(args.env))
     rng = np.random.default_rng(0)
     results = []
     for B in (int(b) for b in args.batches.split(",")):

@@ -25,11 +25,10 @@ from leaper.errors import PlanningFailed
 
 def load_scene(name: str):
     """The scene as `leaper plan env=<name>` composes it (a scene file has a defaults list: Hydra, not a bare merge)."""
-    from leaper.compose import compose_typed
-    from leaper.config import PlanCommand
+    from leaper.config import scene_config
     from leaper.scene import Scene
 
-    return Scene.from_config(compose_typed("plan", PlanCommand, [f"env={name}"]).env)
+    return Scene.from_config(scene_config(name))
 
 
 def trial(scene, cfg, seed: int) -> dict:

@@ -10,10 +10,9 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 
 
 def load_env_config(name: str, overrides: list[str] | None = None):
-    from leaper.compose import compose_typed
-    from leaper.config import PlanCommand
+    from leaper.config import scene_config
 
-    return compose_typed("plan", PlanCommand, [f"env={name}", *(overrides or [])]).env
+    return scene_config(name, overrides or ())
 
 
 def load_scene(name: str, overrides: list[str] | None = None):
