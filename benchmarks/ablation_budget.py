@@ -57,4 +57,9 @@ def main(overrides: list[str]) -> dict:
 
 
 if __name__ == "__main__":
+    # Overrides are Hydra's, not argparse's; answer --help with this docstring instead of
+    # composing "--help" as an override and failing on it.
+    if any(a in ("-h", "--help") for a in sys.argv[1:]):
+        print(__doc__)
+        sys.exit(0)
     print(json.dumps(main(sys.argv[1:]), indent=2))

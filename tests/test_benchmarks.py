@@ -88,3 +88,15 @@ def test_planning_time_plans_the_shipped_scenes_as_leaper_plan_composes_them():
     row = mod.trial(mod.load_scene("env1"), PlannerConfig(contact="weld", algorithm="kpiece", time_limit=30.0).validate(), 0)
     assert row["solved"] and row["steps"] > 0 and row["planning_time_s"] < 30.0
     assert mod.summary([row], 30.0)["solved_share"] == 1.0
+
+
+def test_every_benchmark_script_answers_help_without_running():
+    """`--help` prints usage and exits 0 for every script, also those that take Hydra overrides
+    (ablation_budget.py once composed "--help" as an override and failed)."""
+    import subprocess
+    import sys
+
+    for script in sorted((ROOT / "benchmarks").glob("*.py")):
+        out = subprocess.run([sys.executable, str(script), "--help"], capture_output=True, text=True, timeout=120)
+        assert out.returncode == 0, (script.name, out.stderr[-500:])
+        assert out.stdout.strip(), script.name
