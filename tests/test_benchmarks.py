@@ -100,3 +100,27 @@ def test_every_benchmark_script_answers_help_without_running():
         out = subprocess.run([sys.executable, str(script), "--help"], capture_output=True, text=True, timeout=120)
         assert out.returncode == 0, (script.name, out.stderr[-500:])
         assert out.stdout.strip(), script.name
+
+
+def test_the_gradient_check_matches_central_differences_on_a_smooth_system():
+    """ilqr_gradient_check.py's adjoint gradient is dJ/dU exactly where the dynamics are smooth (a damped
+    pendulum-like nonlinear system), and its differences are one-sided at a control bound as MuJoCo clamps."""
+    import numpy as np
+
+    from leaper.control.ilqr import FunctionDynamics, QuadraticCost, rollout
+
+    mod = _summary_module("ilqr_gradient_check")
+    dt = 0.05
+    step = lambda x, u, t: np.array([x[0] + dt * x[1], x[1] + dt * (-np.sin(x[0]) - 0.1 * x[1] + u[0])])
+    lin = lambda x, u, t: (np.array([[1.0, dt], [-dt * np.cos(x[0]), 1 - 0.1 * dt]]), np.array([[0.0], [dt]]))
+    dyn = FunctionDynamics(step, lin)
+    T = 30
+    cost = QuadraticCost(Q=np.eye(2), R=0.1 * np.eye(1), Q_f=10 * np.eye(2), x_ref=np.zeros((T + 1, 2)), u_ref=np.zeros((T, 1)))
+    U = np.random.default_rng(0).uniform(-0.5, 0.5, (T, 1))
+    U[7, 0] = 1.0  # at the bound
+    x0 = np.array([1.0, 0.0])
+    X = rollout(dyn, x0, U)
+    g = mod.adjoint_gradient(dyn, cost, X, U)
+    for t in (0, 7, 15, T - 1):
+        fd = mod.cost_differences(dyn, cost, x0, U, t, 0, 1e-6, np.array([1.0]))
+        assert abs(fd - g[t, 0]) <= 1e-4 * max(1.0, abs(g[t, 0])), (t, fd, g[t, 0])
