@@ -30,7 +30,6 @@ import argparse
 import copy
 import json
 import os
-import platform
 
 import numpy as np
 
@@ -79,12 +78,14 @@ def main() -> None:
 
     import mujoco
 
+    from leaper.cli.common import machine
     from leaper.compose import compose_typed
     from leaper.config import EvalCommand
     from leaper.control.controllers import nominal_model, plan_horizon, plan_reference
     from leaper.control.ilqr import ilqr
     from leaper.control.mujoco_dynamics import MuJoCoDynamics, full_state, tracking_cost
     from leaper.envs.mjcf import ModelLayout
+    from leaper.io import write_json_atomic
     from leaper.planning.plan import Plan
     from leaper.scene import Scene
 
@@ -123,13 +124,11 @@ def main() -> None:
         "solve": {**r.summary(), "final_mu": mus[-1] if mus else None},
         "final_target_to_goal_m": float(np.linalg.norm(r.X[-1][tq : tq + 2] - scene.goal)),
         "gradient_checks": checks,
-        "machine": {"cpus": os.cpu_count(), "python": platform.python_version(), "loadavg_1min": os.getloadavg()[0]},
+        "machine": machine(), "load_avg": list(os.getloadavg()),
     }
-    text = json.dumps(out, indent=2)
-    print(text)
+    print(json.dumps(out, indent=2))
     if args.out:
-        with open(args.out, "w") as f:
-            f.write(text + "\n")
+        write_json_atomic(args.out, out)
 
 
 if __name__ == "__main__":
