@@ -1,0 +1,8 @@
+- env=env3
+- planner=kpiece
+- planner.time_limit=300
+- seed=0
+- reset.plan_sampling=frontier
+- train.torch_threads=1
+- env.physics.threads=1
+- progress=false
