@@ -62,4 +62,6 @@ if __name__ == "__main__":
     if any(a in ("-h", "--help") for a in sys.argv[1:]):
         print(__doc__)
         sys.exit(0)
-    print(json.dumps(main(sys.argv[1:]), indent=2))
+    from leaper.cli.common import run_script
+
+    run_script(lambda: print(json.dumps(main(sys.argv[1:]), indent=2)))

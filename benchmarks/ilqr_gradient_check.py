@@ -81,10 +81,9 @@ def main() -> None:
     from leaper.cli.common import machine
     from leaper.compose import compose_typed
     from leaper.config import EvalCommand
-    from leaper.control.controllers import nominal_model, plan_horizon, plan_reference
+    from leaper.control.controllers import nominal_model, plan_horizon, tracking_problem
     from leaper.control.ilqr import ilqr
-    from leaper.control.mujoco_dynamics import MuJoCoDynamics, full_state, tracking_cost
-    from leaper.envs.mjcf import ModelLayout
+    from leaper.control.mujoco_dynamics import MuJoCoDynamics
     from leaper.io import write_json_atomic
     from leaper.planning.plan import Plan
     from leaper.scene import Scene
@@ -103,12 +102,9 @@ def main() -> None:
     else:
         dyn = MuJoCoDynamics(model, int(round(scene.control_dt / model.opt.timestep)), args.fd_eps, threads=1, coords=args.coords,
                              fd_timestep=args.timestep)
-    layout = ModelLayout(model)
-    ref_states, ref_controls = plan_reference(plan, scene.control_dt, plan_horizon(scene, plan))
-    x_ref = np.stack([full_state(layout, model, s, scene.cube_size) for s in ref_states])
-    cost = tracking_cost(dyn, scene, c, x_ref, ref_controls)
+    cost = tracking_problem(scene, plan, c, dyn, plan_horizon(scene, plan))
     mus = []
-    r = ilqr(dyn, cost, x_ref[0], ref_controls, max_iterations=args.iterations, tol=c.tol, u_min=-scene.action_limits,
+    r = ilqr(dyn, cost, cost.x_ref[0], cost.u_ref, max_iterations=args.iterations, tol=c.tol, u_min=-scene.action_limits,
              u_max=scene.action_limits, max_seconds=args.max_seconds, callback=lambda i, J, mu: mus.append(mu))
     g = adjoint_gradient(dyn, cost, r.X, r.U)
     T = len(r.U)
@@ -132,4 +128,6 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    from leaper.cli.common import run_script
+
+    run_script(main)

@@ -97,4 +97,6 @@ def main(argv=None) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from leaper.cli.common import run_script
+
+    run_script(main)

@@ -122,4 +122,6 @@ def main(argv=None) -> None:
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    from leaper.cli.common import run_script
+
+    run_script(main)

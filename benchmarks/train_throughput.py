@@ -345,4 +345,6 @@ def main(argv=None) -> None:
 
 
 if __name__ == "__main__":
-    main()
+    from leaper.cli.common import run_script
+
+    run_script(main)

@@ -34,6 +34,17 @@ def fail(command: str, exc: LeaperError) -> None:
     sys.exit(exc.exit_code)
 
 
+def run_script(main: Callable[[], Any]) -> None:
+    """A benchmark script's entry: `main()`, with a user's error (a missing --plan file, a bad override) as one
+    line on stderr and the error's exit code, as the `leaper` commands answer it; a bug keeps its traceback."""
+    try:
+        code = main()
+    except LeaperError as exc:
+        print(f"{Path(sys.argv[0]).name}: error: {exc}", file=sys.stderr)
+        sys.exit(exc.exit_code)
+    sys.exit(code if isinstance(code, int) else 0)  # main's exit status, where it returns one
+
+
 def prevalidate(config_name: str, schema: type, argv: list[str], check: Callable[[Any], None] | None = None) -> list:
     """Compose and check every job of the command line before Hydra makes a run folder; returns the typed jobs."""
     if any(a.split("=", 1)[0] in INFO_FLAGS for a in argv):

@@ -102,6 +102,24 @@ def test_every_benchmark_script_answers_help_without_running():
         assert out.stdout.strip(), script.name
 
 
+def test_benchmark_scripts_answer_a_user_error_in_one_line_with_exit_2():
+    """A missing --plan file or an unknown env is a user's error: one line naming it, exit 2, no traceback (as the
+    `leaper` commands answer it); the iLQR scripts once printed a traceback for a missing plan."""
+    import subprocess
+    import sys
+
+    cases = [(name, ["--plan", "/nonexistent/plan.npz"], "no plan at /nonexistent/plan.npz")
+             for name in ("ilqr_gradient_check", "ilqr_time", "ilqr_feedback")]
+    cases += [("ilqr_time", ["--env", "env9"], "env=env9: unknown option"),
+              ("ablation_budget", ["train.bogus=1"], "train.bogus: unknown key")]
+    for name, args, message in cases:
+        out = subprocess.run([sys.executable, str(ROOT / "benchmarks" / f"{name}.py"), *args], capture_output=True,
+                             text=True, timeout=120)
+        assert out.returncode == 2, (name, args, out.stderr[-500:])
+        assert out.stderr.strip().splitlines() == [f"{name}.py: error: " + out.stderr.split(": error: ", 1)[1].strip()], out.stderr
+        assert message in out.stderr and "Traceback" not in out.stderr, out.stderr
+
+
 def test_the_gradient_check_matches_central_differences_on_a_smooth_system():
     """ilqr_gradient_check.py's adjoint gradient is dJ/dU exactly where the dynamics are smooth (a damped
     pendulum-like nonlinear system), and its differences are one-sided at a control bound as MuJoCo clamps."""

@@ -142,6 +142,16 @@ def nominal_model(scene: Scene) -> mujoco.MjModel:
     return model
 
 
+def tracking_problem(scene: Scene, plan: Plan, cfg: ControllerConfig, dynamics: MuJoCoDynamics, horizon: int) -> QuadraticCost:
+    """The plan solve's problem: the tracking cost around the plan over `horizon` steps; its `x_ref` are the plan's
+    states as `dynamics`' MuJoCo states (x_ref[0] the solve's start) and its `u_ref` the plan's controls (the solve's
+    initial controls). One definition for the controller and the benchmarks that re-solve it."""
+    ref_states, ref_controls = plan_reference(plan, scene.control_dt, horizon)
+    layout = ModelLayout(dynamics.model)
+    x_ref = np.stack([full_state(layout, dynamics.model, s, scene.cube_size) for s in ref_states])
+    return tracking_cost(dynamics, scene, cfg, x_ref, ref_controls)
+
+
 class ILQRController:
     """iLQR around the plan, applied with its time-varying gains; optionally re-solved on a receding horizon.
 
@@ -165,12 +175,10 @@ class ILQRController:
         substeps = int(round(scene.control_dt / scene.config.physics.timestep))
         self.dynamics = MuJoCoDynamics(model, substeps, cfg.fd_eps, method=cfg.linearization, threads=scene.config.physics.threads,
                                        coords=cfg.coords, fd_timestep=cfg.fd_timestep)
-        ref_states, ref_controls = plan_reference(plan, scene.control_dt, horizon or scene.horizon)
-        x_ref = np.stack([full_state(self.layout, model, s, scene.cube_size) for s in ref_states])
-        self.cost = tracking_cost(self.dynamics, scene, cfg, x_ref, ref_controls)
+        self.cost = tracking_problem(scene, plan, cfg, self.dynamics, horizon or scene.horizon)
         self.limits = scene.action_limits
         self.result: ILQRResult = ilqr(
-            self.dynamics, self.cost, x_ref[0], ref_controls, max_iterations=cfg.iterations, tol=cfg.tol,
+            self.dynamics, self.cost, self.cost.x_ref[0], self.cost.u_ref, max_iterations=cfg.iterations, tol=cfg.tol,
             u_min=-self.limits, u_max=self.limits, callback=progress, max_seconds=cfg.max_seconds,
             regularization=cfg.regularization,
         )
