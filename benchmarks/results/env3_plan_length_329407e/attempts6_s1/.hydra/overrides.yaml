@@ -1,0 +1,8 @@
+- env=env3
+- planner=kpiece
+- planner.time_limit=300
+- planner.attempts=6
+- seed=1
+- train.torch_threads=1
+- env.physics.threads=1
+- progress=false
