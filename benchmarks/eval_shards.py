@@ -8,6 +8,11 @@ settings are one evaluation when their episode ids do not overlap. This checks t
 of different settings, and keeps the first shard's copy of an episode run twice only if both copies
 agree: a reproduction check), then recomputes the success rate, its 90 % Wilson interval, the mean final
 distance and, for iLQR, the solve statistics over every window solve of every shard.
+
+`--paired EVAL ...` compares the pooled evaluation with other evaluations of the same episodes (same env, eval
+seed and episode ids: an Open-Loop run, a policy's final evaluation): per episode, which succeed with both or only
+one, and the exact McNemar p (`leaper.stats.paired_comparison`), with the other's per-episode outcomes kept so the
+test can be redone from the JSON alone.
 """
 
 from __future__ import annotations
@@ -20,7 +25,7 @@ from pathlib import Path
 import numpy as np
 
 from leaper.control.controllers import window_solves_summary
-from leaper.stats import wilson_interval
+from leaper.stats import paired_comparison, wilson_interval
 
 # Settings that differ between shards of one evaluation by construction (or that describe a run, not the test).
 PER_SHARD = ("first_episode", "controller_info", "controller_setup_s")
@@ -85,6 +90,24 @@ def pool(shards: list[dict]) -> dict:
     return out
 
 
+def paired(pooled: dict, other: dict, source: str) -> dict:
+    """`pooled` against another evaluation `other` of the same episodes; ValueError when they are not the same episodes."""
+    for k in ("env", "seed"):
+        if other.get(k) != pooled[k]:
+            raise ValueError(f"{source} is not an evaluation of the same episodes: {k} {other.get(k)!r} vs {pooled[k]!r}")
+    mine = {int(e["episode"]): bool(e["success"]) for e in pooled["per_episode"]}
+    theirs = {int(e["episode"]): bool(e["success"]) for e in other["per_episode"]}
+    if set(mine) != set(theirs):
+        raise ValueError(f"{source} is not an evaluation of the same episodes: episode ids {_ranges(sorted(theirs))} vs "
+                         f"{_ranges(sorted(mine))}")
+    ids = sorted(mine)
+    test = paired_comparison([mine[i] for i in ids], [theirs[i] for i in ids])
+    return {"source": source, "controller": other.get("controller"), "episodes": len(ids), "successes": sum(theirs.values()),
+            "success_rate": sum(theirs.values()) / len(ids), "both": test["both"], "only_this": test["only_a"],
+            "only_other": test["only_b"], "neither": test["neither"], "exact_mcnemar_p": test["exact_mcnemar_p"],
+            "per_episode_success": [theirs[i] for i in ids]}
+
+
 def _ranges(ids: list[int]) -> str:
     """[0, 1, 2, 5] -> '0-2, 5'."""
     parts, start = [], None
@@ -105,9 +128,11 @@ def main() -> None:
     ap.add_argument("--machine", default=None)
     ap.add_argument("--note", default=None, help="the protocol, in words")
     ap.add_argument("--out", default=None, help="also write the JSON here")
+    ap.add_argument("--paired", nargs="*", default=[], help="eval.json files or run folders of other controllers on the same episodes")
     a = ap.parse_args()
     try:
         res = pool([load(s) for s in a.shards])
+        pairs = [paired(res, load(p), p) for p in a.paired]
     except (OSError, json.JSONDecodeError) as e:
         sys.exit(f"eval_shards: cannot read a shard ({e}); give eval.json files or leaper eval run folders")
     except KeyError as e:
@@ -116,10 +141,14 @@ def main() -> None:
         sys.exit(f"eval_shards: {e}")
     res = {"benchmark": "eval_shards", "commit": a.commit, "machine": a.machine, "command": a.command, "protocol": a.note,
            "sources": a.shards, **res}
+    if pairs:
+        res["paired"] = pairs
     text = json.dumps(res, indent=1)
     if a.out:
         Path(a.out).write_text(text + "\n")
-    print(json.dumps({k: v for k, v in res.items() if k not in ("per_episode", "settings", "plan_solve")}, indent=1))
+    print(json.dumps({k: v for k, v in res.items() if k not in ("per_episode", "settings", "plan_solve", "paired")}, indent=1))
+    for q in pairs:
+        print(json.dumps({k: v for k, v in q.items() if k != "per_episode_success"}))
 
 
 if __name__ == "__main__":

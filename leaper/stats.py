@@ -1,5 +1,6 @@
 """Small statistics shared by training, evaluation and the reports: the Wilson interval of a success
-rate, and the Student-t interval of a mean across seeds."""
+rate, the Student-t interval of a mean across seeds, and the exact McNemar test of two controllers
+evaluated on the same episodes."""
 
 from __future__ import annotations
 
@@ -46,3 +47,19 @@ def mean_ci(values, confidence: float = 0.90, axis: int = 0) -> tuple[np.ndarray
         return mean, mean.copy(), mean.copy()
     half = stats.t.ppf(0.5 + confidence / 2, n - 1) * values.std(axis=axis, ddof=1) / np.sqrt(n)
     return mean, mean - half, mean + half
+
+
+def paired_comparison(a, b) -> dict:
+    """Two controllers' successes on the same episodes (eval seed and episode ids equal, so the same start states and
+    physics draws): how many succeed with both, only with a, only with b, and the exact McNemar p, the two-sided binomial
+    test of the discordant pairs against 1/2 (scipy.stats.binomtest; 1.0 when there are none). Paired, it tells two
+    controllers apart where their Wilson intervals overlap."""
+    from scipy.stats import binomtest
+
+    a, b = np.asarray(a, dtype=bool), np.asarray(b, dtype=bool)
+    if a.shape != b.shape or a.ndim != 1:
+        raise ValueError(f"paired_comparison needs two outcome lists of one length, got {a.shape} and {b.shape}")
+    only_a, only_b = int((a & ~b).sum()), int((b & ~a).sum())
+    p = binomtest(only_a, only_a + only_b, 0.5).pvalue if only_a + only_b else 1.0
+    return {"both": int((a & b).sum()), "only_a": only_a, "only_b": only_b, "neither": int((~a & ~b).sum()),
+            "exact_mcnemar_p": float(p)}

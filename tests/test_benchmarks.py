@@ -78,6 +78,29 @@ def test_eval_shards_pool_into_one_evaluation_and_refuse_anything_else():
         pool([copies[0], shard(1, [True], plan={**plan, "steps": 62})])
 
 
+def test_a_paired_evaluation_counts_discordant_episodes_and_refuses_other_episodes():
+    """`eval_shards.py --paired`: the exact McNemar test on the episodes where exactly one controller succeeds, and only
+    against an evaluation of the same episodes (env, eval seed, episode ids)."""
+    import pytest
+    from scipy.stats import binomtest
+
+    from leaper.stats import paired_comparison
+
+    paired = _summary_module("eval_shards").paired
+    rows = lambda outcomes: [{"episode": i, "success": ok} for i, ok in enumerate(outcomes)]  # noqa: E731
+    ilqr = {"env": "env2", "seed": 1000, "per_episode": rows([1, 1, 1, 1, 1, 1, 1, 0, 0, 1])}
+    open_loop = {"env": "env2", "seed": 1000, "controller": "open_loop", "per_episode": rows([1, 0, 0, 0, 0, 0, 0, 1, 0, 1])}
+    out = paired(ilqr, open_loop, "ol")
+    assert (out["both"], out["only_this"], out["only_other"], out["neither"]) == (2, 6, 1, 1)
+    assert out["exact_mcnemar_p"] == pytest.approx(binomtest(6, 7, 0.5).pvalue) == pytest.approx(16 / 128)
+    assert out["per_episode_success"] == [bool(x) for x in [1, 0, 0, 0, 0, 0, 0, 1, 0, 1]]
+    assert paired_comparison([True, False], [True, False])["exact_mcnemar_p"] == 1.0  # no discordant pairs
+    with pytest.raises(ValueError, match="seed 7 vs 1000"):
+        paired(ilqr, {**open_loop, "seed": 7}, "ol")
+    with pytest.raises(ValueError, match="episode ids 0-8 vs 0-9"):
+        paired(ilqr, {**open_loop, "per_episode": open_loop["per_episode"][:9]}, "ol")
+
+
 def test_planning_time_plans_the_shipped_scenes_as_leaper_plan_composes_them():
     """The benchmark once merged a scene file over the bare schema, which a scene's defaults list broke."""
     mod = _summary_module("planning_time")
