@@ -102,8 +102,9 @@ def paired(pooled: dict, other: dict, source: str) -> dict:
                          f"{_ranges(sorted(mine))}")
     ids = sorted(mine)
     test = paired_comparison([mine[i] for i in ids], [theirs[i] for i in ids])
-    return {"source": source, "controller": other.get("controller"), "episodes": len(ids), "successes": sum(theirs.values()),
-            "success_rate": sum(theirs.values()) / len(ids), "both": test["both"], "only_this": test["only_a"],
+    successes = sum(theirs.values())
+    return {"source": source, "controller": other.get("controller"), "episodes": len(ids), "successes": successes,
+            "success_rate": successes / len(ids), "both": test["both"], "only_this": test["only_a"],
             "only_other": test["only_b"], "neither": test["neither"], "exact_mcnemar_p": test["exact_mcnemar_p"],
             "per_episode_success": [theirs[i] for i in ids]}
 
@@ -134,7 +135,7 @@ def main() -> None:
         res = pool([load(s) for s in a.shards])
         pairs = [paired(res, load(p), p) for p in a.paired]
     except (OSError, json.JSONDecodeError) as e:
-        sys.exit(f"eval_shards: cannot read a shard ({e}); give eval.json files or leaper eval run folders")
+        sys.exit(f"eval_shards: cannot read a shard or --paired evaluation ({e}); give eval.json files or leaper eval run folders")
     except KeyError as e:
         sys.exit(f"eval_shards: a shard lacks {e}: is it a leaper eval eval.json?")
     except ValueError as e:
