@@ -1,7 +1,7 @@
 """iLQR's solve on an environment's plan: iterations, cost decrease, stop reason, seconds (prints JSON).
 
   .venv/bin/python benchmarks/ilqr_time.py [--env env1] [--plan PLAN.npz] [--iterations 30] [--max-seconds 60]
-      [--coords pose|full] [--fd-eps 0.002] [--fd-timestep 0.01] [--linearization step|chain] [--out benchmarks/results/ilqr_env1.json]
+      [--coords pose|full] [--shooting single|multiple] [--fd-eps 0.002] [--fd-timestep 0.01] [--linearization step|chain] [--out benchmarks/results/ilqr_env1.json]
 
 Without --plan it uses the cached PC-RRT plan of the env (seed 0, `get_plan`). Target: a converged
 solve (reason converged or stationary, not stalled_no_descent/time_limit) in <= 60 s on this 2-core CPU.
@@ -26,6 +26,7 @@ def main() -> None:
     ap.add_argument("--linearization", default="step", choices=["step", "chain"])
     ap.add_argument("--fd-eps", type=float, default=2e-3)  # conf/controller/ilqr.yaml's fd_eps
     ap.add_argument("--coords", default="pose", choices=["pose", "full"])
+    ap.add_argument("--shooting", default="single", choices=["single", "multiple"])  # iLQR, or FDDP from the plan's states
     ap.add_argument("--fd-timestep", type=float, default=0.01)  # conf/controller/ilqr.yaml's fd_timestep
     ap.add_argument("--max-seconds", type=float, default=60.0)
     ap.add_argument("--out", default=None, help="also write the JSON here")
@@ -41,6 +42,7 @@ def main() -> None:
                                               f"controller.linearization={args.linearization}", f"controller.fd_eps={args.fd_eps}",
                                               f"controller.fd_timestep={args.fd_timestep}",
                                               f"controller.coords={args.coords}", f"controller.max_seconds={args.max_seconds}",
+                                              f"controller.shooting={args.shooting}",
                                               *( [f"plan={args.plan}"] if args.plan else [] )])
     scene = Scene.from_config(cfg.env)
     if args.plan:
@@ -66,7 +68,7 @@ def main() -> None:
         "benchmark": "ilqr_time", "env": args.env, "plan_steps": len(plan), "horizon": horizon,
         "plan_contact": plan.meta.get("contact"), "plan_path": args.plan, "linearization": args.linearization, "fd_eps": args.fd_eps,
         "fd_timestep": args.fd_timestep,
-        "coords": args.coords, "max_seconds": args.max_seconds,
+        "coords": args.coords, "shooting": args.shooting, "max_seconds": args.max_seconds, "gaps": r.gaps,
         "state_dim": int(ctrl.dynamics.n), "iterations": r.iterations, "converged": r.converged, "reason": r.reason,
         "cost_initial": r.costs[0], "cost_final": r.cost, "cost_decrease": r.summary()["cost_decrease"], "seconds_total": total,
         "seconds_per_iteration": r.seconds_per_iteration, "linearize_seconds": r.linearize_seconds, "cpu_seconds": r.cpu_seconds,

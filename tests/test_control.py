@@ -259,3 +259,19 @@ def test_ilqr_plans_on_the_same_nominal_physics_as_the_env(scene1):
         env.step(u[None])
     np.testing.assert_allclose(env.get_states()[0], ModelLayout(m).read_states(x1[: m.nq]), atol=1e-6)
     env.close()
+
+
+def test_multiple_shooting_plan_solve_starts_from_the_plan_states_and_reports_its_gaps(scene1, plan1):
+    from leaper.control.ilqr import rollout
+
+    ctrl = ILQRController(scene1, plan1, ControllerConfig(name="ilqr", iterations=3, shooting="multiple"), horizon=15)
+    info = ctrl.info()
+    assert info["gap_initial"] > 0  # the pymunk plan's states are not a MuJoCo rollout: there are gaps to close
+    r = ctrl.result
+    if info["gap_final"] == 0.0:  # closed: the trajectory is the rollout of its controls from the plan's start
+        np.testing.assert_allclose(r.X, rollout(ctrl.dynamics, ctrl.cost.x_ref[0], r.U), atol=1e-9)
+        assert not r.reason.startswith("infeasible")
+    else:
+        assert r.reason.startswith("infeasible_") and not r.converged
+    with pytest.raises(ConfigError, match="shooting"):
+        ControllerConfig(name="ilqr", shooting="direct").validate()

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 from scipy.linalg import solve_discrete_are
 
-from leaper.control.ilqr import FunctionDynamics, QuadraticCost, ilqr, rollout
+from leaper.control.ilqr import FunctionDynamics, QuadraticCost, backward_pass, fddp, ilqr, rollout, shooting_gaps
 
 
 def linear_system():
@@ -168,3 +168,55 @@ def test_time_limit_stops_the_solve_and_says_so():
     assert res.reason == "time_limit" and not res.converged and res.iterations == 0
     s = res.summary()
     assert s["reason"] == "time_limit" and s["cost"] == s["cost_initial"]
+
+
+# --- multiple shooting (FDDP) ---------------------------------------------------------------------
+
+
+def linear_problem(T=30):
+    A, B, Q, R = linear_system()
+    dyn = FunctionDynamics(lambda x, u, t: A @ x + B @ u, lambda x, u, t: (A, B))
+    cost = QuadraticCost(Q=Q, R=R, Q_f=10 * Q, x_ref=np.zeros((T + 1, 3)), u_ref=np.zeros((T, 2)))
+    return dyn, cost, np.array([1.0, -0.5, 0.3]), A, B
+
+
+def test_fddp_from_infeasible_nodes_finds_the_single_shooting_optimum_and_a_feasible_trajectory():
+    dyn, cost, x0, _, _ = linear_problem()
+    T = cost.horizon
+    single = ilqr(dyn, cost, x0, np.zeros((T, 2)), tol=1e-10)
+    nodes = np.random.default_rng(0).normal(size=(T + 1, 3))  # far from any rollout: large gaps
+    multi = fddp(dyn, cost, x0, np.zeros((T, 2)), nodes, tol=1e-10)
+    assert multi.converged and multi.reason == "converged"
+    assert multi.gaps[0] > 0.5 and multi.gaps[-1] == 0.0
+    np.testing.assert_allclose(multi.U, single.U, atol=1e-8)
+    np.testing.assert_allclose(multi.X, rollout(dyn, x0, multi.U), atol=1e-12)  # the nodes are a rollout: no gap left
+    assert multi.cost == pytest.approx(single.cost, rel=1e-9)
+    assert multi.summary()["gap_final"] == 0.0
+
+
+def test_fddp_predicted_cost_change_is_exact_on_a_linear_quadratic_problem_with_gaps():
+    # The model of the step alpha (gaps included) is exact when the dynamics are linear and
+    # the cost quadratic, for a full step (gaps closed) and a partial one ((1 - alpha) of each gap left open).
+    from leaper.control.ilqr import _errors, _forward
+
+    dyn, cost, x0, A, B = linear_problem(12)
+    T = cost.horizon
+    rng = np.random.default_rng(1)
+    X, U = rng.normal(size=(T + 1, 3)), 0.1 * rng.normal(size=(T, 2))
+    gaps = shooting_gaps(dyn, x0, X, U)
+    bp = backward_pass(np.repeat(A[None], T, 0), np.repeat(B[None], T, 0), cost, _errors(dyn, cost, X), U - cost.u_ref, 0.0,
+                       gaps=gaps)
+    J = cost.total(dyn, X, U)
+    for alpha in (1.0, 0.5, 0.25):
+        Xn, Un, gn = _forward(dyn, X, U, bp.k, bp.K, alpha, None, None, x0=x0, gaps=gaps)
+        assert cost.total(dyn, Xn, Un) - J == pytest.approx(bp.expected(alpha), rel=1e-9, abs=1e-9)
+        np.testing.assert_allclose(gn, (1 - alpha) * gaps, atol=1e-12)  # each gap shrinks by 1 - alpha
+
+
+def test_fddp_that_ends_with_gaps_open_says_infeasible_and_not_converged():
+    dyn, cost, x0, _, _ = linear_problem()
+    T = cost.horizon
+    nodes = np.random.default_rng(0).normal(size=(T + 1, 3))
+    r = fddp(dyn, cost, x0, np.zeros((T, 2)), nodes, max_iterations=3, alphas=(0.5,))
+    assert r.reason == "infeasible_max_iterations" and not r.converged
+    assert r.gaps[-1] == pytest.approx(r.gaps[0] / 8)  # three half steps: 1/8 of each gap is left

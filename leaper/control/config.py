@@ -23,6 +23,9 @@ class ControllerConfig:
     tol: float = 1e-4
     max_seconds: float = 60.0  # wall-clock limit of the solve on the plan (reason "time_limit" when hit)
     regularization: str = "control"  # Levenberg-Marquardt mu on Q_uu (control) or on V_xx (state)
+    # The plan solve's transcription: single = iLQR from the rollout of the plan's controls (the paper's baseline);
+    # multiple = FDDP (multiple shooting, leaper/control/ilqr.py:fddp) from the plan's states as nodes, gaps closed by the solve.
+    shooting: str = "single"
     # Central differences of the whole 0.1 s step with pose-only coordinates: 2 mm gave the lightest-tailed
     # one-step prediction error and Jacobian spectral radius <= 2.7 on Env 1's plan (full state, 5 mm: 7.1; 1 mm: 55).
     fd_eps: float = 2e-3
@@ -64,6 +67,8 @@ class ControllerConfig:
             raise ConfigError(f"controller.terminal={self.terminal!r}: must be goal or plan")
         if self.coords not in ("pose", "full"):
             raise ConfigError(f"controller.coords={self.coords!r}: must be pose or full")
+        if self.shooting not in ("single", "multiple"):
+            raise ConfigError(f"controller.shooting={self.shooting!r}: must be single (iLQR) or multiple (FDDP from the plan's states)")
         if self.regularization not in ("control", "state"):
             raise ConfigError(f"controller.regularization={self.regularization!r}: must be control or state")
         if not 0 < self.fd_timestep <= 0.02:

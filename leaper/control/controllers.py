@@ -30,7 +30,7 @@ import mujoco
 import numpy as np
 
 from leaper.control.config import ControllerConfig
-from leaper.control.ilqr import ILQRResult, QuadraticCost, ilqr
+from leaper.control.ilqr import ILQRResult, QuadraticCost, fddp, ilqr
 from leaper.control.mujoco_dynamics import MuJoCoDynamics, full_state, tracking_cost
 from leaper.envs.mjcf import build_model, ModelLayout
 from leaper.errors import ArtifactError, LeaperError
@@ -177,11 +177,12 @@ class ILQRController:
                                        coords=cfg.coords, fd_timestep=cfg.fd_timestep)
         self.cost = tracking_problem(scene, plan, cfg, self.dynamics, horizon or scene.horizon)
         self.limits = scene.action_limits
-        self.result: ILQRResult = ilqr(
-            self.dynamics, self.cost, self.cost.x_ref[0], self.cost.u_ref, max_iterations=cfg.iterations, tol=cfg.tol,
-            u_min=-self.limits, u_max=self.limits, callback=progress, max_seconds=cfg.max_seconds,
-            regularization=cfg.regularization,
-        )
+        solve_kw = dict(max_iterations=cfg.iterations, tol=cfg.tol, u_min=-self.limits, u_max=self.limits, callback=progress,
+                        max_seconds=cfg.max_seconds, regularization=cfg.regularization)
+        if cfg.shooting == "multiple":  # FDDP: the plan's states are the initial nodes
+            self.result: ILQRResult = fddp(self.dynamics, self.cost, self.cost.x_ref[0], self.cost.u_ref, self.cost.x_ref, **solve_kw)
+        else:
+            self.result = ilqr(self.dynamics, self.cost, self.cost.x_ref[0], self.cost.u_ref, **solve_kw)
         self.env = None
         self.windows: list[tuple[int, ILQRResult] | None] = []
         self.window_solves: list[dict] = []

@@ -127,6 +127,7 @@ class ILQRResult:
     u_max: np.ndarray | None = None
     diff: Callable[[np.ndarray, np.ndarray], np.ndarray] | None = field(default=None, repr=False)
     cpu_seconds: float = 0.0  # this process's CPU time during the solve (all threads): comparable across machine loads
+    gaps: list[float] | None = None  # multiple shooting (`fddp`): the largest defect after each accepted iteration, [0] = initial
 
     @property
     def seconds_per_iteration(self) -> float:
@@ -137,7 +138,8 @@ class ILQRResult:
         return {"iterations": self.iterations, "converged": self.converged, "reason": self.reason,
                 "cost_initial": self.costs[0], "cost": self.cost,
                 "cost_decrease": 1.0 - self.cost / self.costs[0] if self.costs[0] > 0 else 0.0,
-                "seconds": self.seconds, "cpu_seconds": self.cpu_seconds, "linearize_seconds": self.linearize_seconds}
+                "seconds": self.seconds, "cpu_seconds": self.cpu_seconds, "linearize_seconds": self.linearize_seconds,
+                **({"gap_initial": self.gaps[0], "gap_final": self.gaps[-1]} if self.gaps else {})}
 
     def control(self, t: int, x: np.ndarray) -> np.ndarray:
         """The time-varying feedback controller u = U[t] + K[t] (x - X[t]) (clipped); t >= T holds U[-1]."""
@@ -161,7 +163,7 @@ def rollout(dynamics, x0: np.ndarray, U: np.ndarray) -> np.ndarray:
 
 
 def backward_pass(A, B, cost: QuadraticCost, dX: np.ndarray, dU: np.ndarray, mu: float, U=None, u_min=None, u_max=None,
-                  reg: str = "control"):
+                  reg: str = "control", gaps: np.ndarray | None = None):
     """Riccati sweep of the local LQR problem; returns `BackwardPass` or None if a Q_uu is not positive definite.
 
     `dX` [T+1, n] and `dU` [T, nu] are the current trajectory's errors to the references, so the
@@ -172,6 +174,12 @@ def backward_pass(A, B, cost: QuadraticCost, dX: np.ndarray, dU: np.ndarray, mu:
     of Tassa, Mansard & Todorov (2014), and the gains of the controls it clamps are zero: clipping
     alone in the forward pass stalls iLQR wherever the optimum saturates a bound.
     The expected cost change of the step alpha*k is alpha*dV1 + alpha^2*dV2 (the line search's yardstick).
+    `gaps` [T+1, n] (multiple shooting, `fddp`): the defects f_0 = x0 - X[0], f_{t+1} = step(X[t], U[t]) - X[t+1];
+    the linearised dynamics become dx_{t+1} = A dx_t + B du_t + f_{t+1}, so each node's value gradient is taken
+    at the end of its gap (V_x + V_xx f, Mastalli et al. 2020). The trial step alpha closes alpha of every gap
+    (dx_0 = alpha f_0, dx_{t+1} = A dx_t + B du_t + alpha f_{t+1}, du = alpha k + K dx), so on the local model dx
+    and du are alpha times one linear rollout: the expected change is exactly alpha*dV1 + alpha^2*dV2 with dV1, dV2 from
+    that rollout (`_gap_model`), known before the trial (tested exact on a linear-quadratic problem for alpha < 1 too).
     """
     T = len(A)
     nu = B.shape[2]
@@ -182,6 +190,8 @@ def backward_pass(A, B, cost: QuadraticCost, dX: np.ndarray, dU: np.ndarray, mu:
     Vxx = cost.Q_f.copy()
     Vxx_all = np.empty((T + 1, n, n))
     Vxx_all[T] = Vxx
+    if gaps is not None:
+        Vx = Vx + Vxx @ gaps[T]
     dV1 = dV2 = 0.0
     quu_scale = 0.0
     for t in range(T - 1, -1, -1):
@@ -222,7 +232,26 @@ def backward_pass(A, B, cost: QuadraticCost, dX: np.ndarray, dU: np.ndarray, mu:
         Vxx = Qxx + Kt.T @ Quu_plain @ Kt + Kt.T @ Qux_plain + Qux_plain.T @ Kt
         Vxx = 0.5 * (Vxx + Vxx.T)
         Vxx_all[t] = Vxx
+        if gaps is not None:
+            Vx = Vx + Vxx @ gaps[t]
+    if gaps is not None:
+        dV1, dV2 = _gap_model(A, B, cost, dX, dU, k, K, gaps)
     return BackwardPass(k, K, dV1, dV2, Vxx_all, quu_scale)
+
+
+def _gap_model(A, B, cost: QuadraticCost, dX, dU, k, K, gaps) -> tuple[float, float]:
+    """(dV1, dV2) of the policy (k, K) on the local model with gaps: the rollout xi_0 = f_0, xi_{t+1} = A xi + B eta + f_{t+1},
+    eta = k + K xi is the step per unit alpha, so J(alpha) - J = alpha * (gradient . (xi, eta)) + alpha^2 * (its quadratic form)."""
+    xi = gaps[0].copy()
+    lin = quad = 0.0
+    for t in range(len(k)):
+        eta = k[t] + K[t] @ xi
+        lin += float((cost.Q[t] @ dX[t]) @ xi + (cost.R[t] @ dU[t]) @ eta)
+        quad += 0.5 * float(xi @ cost.Q[t] @ xi + eta @ cost.R[t] @ eta)
+        xi = A[t] @ xi + B[t] @ eta + gaps[t + 1]
+    lin += float((cost.Q_f @ dX[-1]) @ xi)
+    quad += 0.5 * float(xi @ cost.Q_f @ xi)
+    return lin, quad
 
 
 @dataclass
@@ -235,7 +264,7 @@ class BackwardPass:
     quu_scale: float  # mean diagonal of the unregularised Q_uu: the curvature mu is measured against
 
     def expected(self, alpha: float) -> float:
-        """Predicted J(new) - J(old) of the step alpha*k."""
+        """Predicted J(new) - J(old) of the step alpha*k (with gaps: of the step that also closes alpha of each gap)."""
         return alpha * self.dV1 + alpha**2 * self.dV2
 
 
@@ -401,6 +430,14 @@ def ilqr(
         t0 = time.perf_counter()
         A, B = linearize_all(dynamics, X, U)
         lin_s += time.perf_counter() - t0
+    return _result(dynamics, cost, X, U, A, B, J, costs, it, reason, mu, mu_min, mu_max, u_min, u_max, regularization,
+                   t_start, cpu_start, lin_s)
+
+
+def _result(dynamics, cost, X, U, A, B, J, costs, it, reason, mu, mu_min, mu_max, u_min, u_max, regularization,
+            t_start, cpu_start, lin_s) -> ILQRResult:
+    """The solve's `ILQRResult`, with the feedback gains of the final trajectory (A, B linearised along it)."""
+    T = len(U)
     dX = _errors(dynamics, cost, X)
     # Gains: the LQR gains of the final trajectory at the solve's final mu (0 after a converged solve:
     # the exact LQR gains). A model the line search did not trust for its own steps should not drive
@@ -418,6 +455,148 @@ def ilqr(
         Vxx=None if final is None else final.Vxx, u_min=u_min, u_max=u_max, diff=getattr(dynamics, "diff", None),
         cpu_seconds=time.process_time() - cpu_start,
     )
+
+
+def _integrate(dynamics, x: np.ndarray, dx: np.ndarray) -> np.ndarray:
+    """x + dx for a tangent vector dx (`dynamics.perturb` on a manifold)."""
+    p = getattr(dynamics, "perturb", None)
+    return p(x, dx) if p is not None else np.asarray(x) + dx
+
+
+def shooting_gaps(dynamics, x0: np.ndarray, X: np.ndarray, U: np.ndarray) -> np.ndarray:
+    """The defects [T+1, n] of a multiple-shooting trajectory: f_0 = x0 - X[0], f_{t+1} = step(X[t], U[t]) - X[t+1]."""
+    f = [_diff(dynamics, x0, X[0])]
+    for t in range(len(U)):
+        f.append(_diff(dynamics, np.asarray(dynamics.step(X[t], U[t], t), dtype=np.float64), X[t + 1]))
+    return np.stack(f)
+
+
+def fddp(
+    dynamics: Dynamics,
+    cost: QuadraticCost,
+    x0: np.ndarray,
+    u_init: np.ndarray,
+    x_init: np.ndarray,
+    max_iterations: int = 30,
+    tol: float = 1e-4,
+    u_min: np.ndarray | None = None,
+    u_max: np.ndarray | None = None,
+    mu_init: float = 1e-6,
+    mu_min: float = 1e-6,
+    mu_max: float = 1e10,
+    alphas: tuple[float, ...] = tuple(0.5**i for i in range(10)),
+    accept: float = 0.1,
+    accept_increase: float = 2.0,
+    gap_tol: float = 1e-9,
+    grad_tol: float = 1e-7,
+    max_seconds: float | None = None,
+    callback: Callable[[int, float, float], None] | None = None,
+    regularization: str = "control",
+) -> ILQRResult:
+    """Multiple shooting: FDDP (Mastalli et al. 2020, as Crocoddyl's SolverFDDP) from states `x_init` [T+1, nx] and controls `u_init`.
+
+    Single shooting (`ilqr`) starts from the rollout of `u_init`, whose cost on a long contact-rich
+    plan is chaotic in the first controls; here the trajectory starts at the given nodes (the plan's
+    states), the defects between each node's step and the next node are kept (`shooting_gaps`) and
+    closed by the solve: a trial step alpha rolls out the feedback policy and leaves (1 - alpha) of
+    each gap open, so a full step (alpha = 1) makes the trajectory dynamically feasible, after which
+    this is iLQR with FDDP's line search. The cost is the nodes' cost. A step is accepted when its
+    actual decrease is >= `accept` times the predicted one, or, where the model predicts an increase
+    (closing gaps can cost), when the increase is <= `accept_increase` times the predicted one.
+    mu is as in `ilqr` (raised 10x from 1 % of Q_uu's scale when nothing is accepted or only the
+    shortest step is, lowered after a step > 0.5). Stops with the reasons of `ilqr`; "converged" needs a feasible
+    trajectory, and a solve that ends with gaps open says "infeasible_<reason>" (its X are the nodes).
+    """
+    t_start, cpu_start = time.perf_counter(), time.process_time()
+    u_min = None if u_min is None else np.asarray(u_min, dtype=np.float64)
+    u_max = None if u_max is None else np.asarray(u_max, dtype=np.float64)
+    U = _clip(np.array(u_init, dtype=np.float64), u_min, u_max)
+    X = np.array(x_init, dtype=np.float64)
+    T = len(U)
+    if T != cost.horizon or len(X) != T + 1:
+        raise ValueError(f"u_init has {T} steps and x_init {len(X)} states, the cost's horizon is {cost.horizon} (needs T and T+1)")
+    x0 = np.asarray(x0, dtype=np.float64)
+    gaps = shooting_gaps(dynamics, x0, X, U)
+    feasible = bool(np.max(np.abs(gaps)) < gap_tol)
+    if feasible:
+        X = rollout(dynamics, x0, U)  # the nodes are a rollout already: keep it exactly
+    J = cost.total(dynamics, X, U)
+    costs = [J]
+    gap_history = [float(np.max(np.abs(gaps)))]
+    mu, delta = max(mu_init, 0.0), 1.0
+    lin_s, reason, it, accepted, fresh = 0.0, "max_iterations", 0, False, False
+    A = B = None
+    for it in range(1, max_iterations + 1):
+        if max_seconds is not None and time.perf_counter() - t_start > max_seconds:
+            it -= 1
+            reason = "time_limit"
+            break
+        t0 = time.perf_counter()
+        A, B = linearize_all(dynamics, X, U)
+        lin_s += time.perf_counter() - t0
+        fresh = True
+        dX, dU = _errors(dynamics, cost, X), U - cost.u_ref
+        g = None if feasible else gaps
+        started_feasible = feasible
+        bp = None
+        while bp is None:
+            bp = backward_pass(A, B, cost, dX, dU, mu, U, u_min, u_max, regularization, gaps=g)
+            if bp is None:
+                mu, delta = _increase(mu, delta, mu_min)
+                if mu > mu_max:
+                    break
+        if bp is None:
+            reason = "stalled_no_descent"
+            break
+        if feasible and np.max(np.abs(bp.k)) < grad_tol * (1.0 + np.max(np.abs(U))):
+            reason = "stationary"
+            break
+        accepted = False
+        for alpha in alphas:
+            Xn, Un, gn = _forward(dynamics, X, U, bp.k, bp.K, alpha, u_min, u_max, x0=x0, gaps=g)
+            Jn = cost.total(dynamics, Xn, Un)
+            if not np.isfinite(Jn):
+                continue
+            predicted = -bp.expected(alpha)  # predicted decrease J - Jn
+            if predicted > 0:
+                ok = J - Jn >= accept * predicted
+            else:  # closing the gaps may raise the cost: allow up to accept_increase times what the model predicts
+                ok = J - Jn >= accept_increase * predicted
+            if ok:
+                accepted = True
+                break
+        if accepted:
+            rel = (J - Jn) / max(abs(J), 1e-12)
+            X, U, J = Xn, Un, Jn
+            fresh = False
+            feasible = feasible or alpha == 1.0
+            gaps = np.zeros_like(gaps) if feasible else gn
+            costs.append(J)
+            gap_history.append(float(np.max(np.abs(gaps))))
+            if alpha > 0.5:
+                mu, delta = _decrease(mu, delta, mu_min)
+        if not accepted or alpha == alphas[-1]:
+            mu, delta = max(10.0 * mu, 1e-2 * bp.quu_scale, mu_min), max(delta, 1.0)
+            if mu > min(mu_max, 1e6 * bp.quu_scale):
+                reason = "stalled_no_descent"
+                if callback is not None:
+                    callback(it, J, mu)
+                break
+        if callback is not None:
+            callback(it, J, mu)
+        if started_feasible and accepted and alpha == 1.0 and (rel < tol or predicted < tol * max(abs(J), 1e-12)):
+            reason = "converged"
+            break
+    if not feasible:
+        reason = f"infeasible_{reason}"
+    if not fresh or A is None:
+        t0 = time.perf_counter()
+        A, B = linearize_all(dynamics, X, U)
+        lin_s += time.perf_counter() - t0
+    r = _result(dynamics, cost, X, U, A, B, J, costs, it, reason, mu, mu_min, mu_max, u_min, u_max, regularization,
+                t_start, cpu_start, lin_s)
+    r.gaps = gap_history
+    return r
 
 
 _DELTA0 = 1.6  # Tassa et al. (2012): mu changes by a factor that itself grows 1.6x per consecutive change
@@ -438,11 +617,28 @@ def _errors(dynamics, cost: QuadraticCost, X: np.ndarray) -> np.ndarray:
     return np.stack([_diff(dynamics, X[t], cost.x_ref[t]) for t in range(len(X))])
 
 
-def _forward(dynamics, X, U, k, K, alpha, u_min, u_max):
-    Xn = [X[0]]
-    Un = np.empty_like(U)
-    for t in range(len(U)):
-        u = U[t] + alpha * k[t] + K[t] @ _diff(dynamics, Xn[t], X[t])
-        Un[t] = _clip(u, u_min, u_max)
-        Xn.append(np.asarray(dynamics.step(Xn[t], Un[t], t), dtype=np.float64))
-    return np.stack(Xn), Un
+def _forward(dynamics, X, U, k, K, alpha, u_min, u_max, x0=None, gaps=None):
+    """Roll out u = U + alpha k + K (x - X). Single shooting: from X[0], returns (Xn, Un). Multiple shooting
+    (`gaps` given): from `x0`, each node left (1 - alpha) of its gap short of the step's end; returns (Xn, Un, new gaps)."""
+    if gaps is None and x0 is None:
+        Xn = [X[0]]
+        Un = np.empty_like(U)
+        for t in range(len(U)):
+            u = U[t] + alpha * k[t] + K[t] @ _diff(dynamics, Xn[t], X[t])
+            Un[t] = _clip(u, u_min, u_max)
+            Xn.append(np.asarray(dynamics.step(Xn[t], Un[t], t), dtype=np.float64))
+        return np.stack(Xn), Un
+    Xn, Un, fn = [], np.empty_like(U), []
+    x_end = np.asarray(x0, dtype=np.float64)
+    for t in range(len(U) + 1):
+        if gaps is None or alpha == 1.0:
+            x = x_end
+        else:
+            x = _integrate(dynamics, x_end, (alpha - 1.0) * gaps[t])
+        Xn.append(x)
+        fn.append(_diff(dynamics, x_end, x))
+        if t == len(U):
+            break
+        Un[t] = _clip(U[t] + alpha * k[t] + K[t] @ _diff(dynamics, x, X[t]), u_min, u_max)
+        x_end = np.asarray(dynamics.step(x, Un[t], t), dtype=np.float64)
+    return np.stack(Xn), Un, np.stack(fn)
