@@ -36,6 +36,7 @@ class EpisodeResult:
     start: list  # the C-state [4, 3] the episode started in
     physics: dict  # the episode's physics draw (cube masses, frictions)
     start_index: int | None = None  # eval.start=plan: the index of the plan state it started in
+    final: list | None = None  # the C-state [4, 3] it ended in (where a failure left the target: e.g. pressed against a wall)
 
 
 @dataclass
@@ -126,7 +127,7 @@ def evaluate(env, controller, episodes: int, seed: int, action_delay: int = 0, s
             results.append(EpisodeResult(
                 episode=ep, success=bool(step.success[j]), final_distance=float(final[j]),
                 min_distance=float(min_dist[j]), fault=bool(step.fault[j]), start=first_states[j].tolist(),
-                physics=env.physics[j], start_index=_start_index(ep, starts, start_ids),
+                physics=env.physics[j], start_index=_start_index(ep, starts, start_ids), final=traj[j, -1].tolist(),
             ))
         if on_batch is not None:
             on_batch(len(results), sum(r.success for r in results))

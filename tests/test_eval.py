@@ -76,6 +76,9 @@ def test_open_loop_plan_reaches_the_goal_and_an_action_delay_is_applied(scene1):
     late = evaluate(env, OpenLoopController(scene1, plan), episodes=2, seed=0, action_delay=3)
     env.close()
     assert ok.successes == 2 and ok.mean_final_distance < scene1.goal_radius
+    for e, traj in zip(ok.per_episode, ok.states):  # each episode's final C-state: the one its final distance is measured in
+        np.testing.assert_array_equal(e.final, traj[-1])
+        assert scene1.goal_distance(np.asarray(e.final)[None])[0] == pytest.approx(e.final_distance)
     # With a 3-step delay the hand stands still for 3 steps first.
     np.testing.assert_allclose(late.states[:, 3, 0], late.states[:, 0, 0], atol=1e-4)
     assert not np.allclose(ok.states[:, 3, 0], ok.states[:, 0, 0], atol=1e-4)
