@@ -343,9 +343,7 @@ def ilqr(
     `callback(iteration, cost, mu)` is called after every iteration.
     """
     t_start, cpu_start = time.perf_counter(), time.process_time()
-    u_min = None if u_min is None else np.asarray(u_min, dtype=np.float64)
-    u_max = None if u_max is None else np.asarray(u_max, dtype=np.float64)
-    U = _clip(np.array(u_init, dtype=np.float64), u_min, u_max)
+    U, u_min, u_max = _bounded_controls(u_init, u_min, u_max)
     T = len(U)
     if T != cost.horizon:
         raise ValueError(f"u_init has {T} steps but the cost's horizon is {cost.horizon}")
@@ -363,9 +361,8 @@ def ilqr(
             it -= 1
             reason = "time_limit"
             break
-        t0 = time.perf_counter()
-        A, B = linearize_all(dynamics, X, U)
-        lin_s += time.perf_counter() - t0
+        A, B, seconds = _linearize_timed(dynamics, X, U)
+        lin_s += seconds
         fresh = True
         dX = _errors(dynamics, cost, X)
         dU = U - cost.u_ref
@@ -427,9 +424,8 @@ def ilqr(
             break
     if not fresh:
         # The last accepted step moved the trajectory: the gains must be those of the final one.
-        t0 = time.perf_counter()
-        A, B = linearize_all(dynamics, X, U)
-        lin_s += time.perf_counter() - t0
+        A, B, seconds = _linearize_timed(dynamics, X, U)
+        lin_s += seconds
     return _result(dynamics, cost, X, U, A, B, J, costs, it, reason, mu, mu_min, mu_max, u_min, u_max, regularization,
                    t_start, cpu_start, lin_s)
 
@@ -455,6 +451,19 @@ def _result(dynamics, cost, X, U, A, B, J, costs, it, reason, mu, mu_min, mu_max
         Vxx=None if final is None else final.Vxx, u_min=u_min, u_max=u_max, diff=getattr(dynamics, "diff", None),
         cpu_seconds=time.process_time() - cpu_start,
     )
+
+
+def _linearize_timed(dynamics, X: np.ndarray, U: np.ndarray) -> tuple[np.ndarray, np.ndarray, float]:
+    t0 = time.perf_counter()
+    A, B = linearize_all(dynamics, X, U)
+    return A, B, time.perf_counter() - t0
+
+
+def _bounded_controls(u_init, u_min, u_max) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
+    """The initial controls clipped to the bounds, and the bounds as arrays (None: unbounded)."""
+    u_min = None if u_min is None else np.asarray(u_min, dtype=np.float64)
+    u_max = None if u_max is None else np.asarray(u_max, dtype=np.float64)
+    return _clip(np.array(u_init, dtype=np.float64), u_min, u_max), u_min, u_max
 
 
 def _integrate(dynamics, x: np.ndarray, dx: np.ndarray) -> np.ndarray:
@@ -508,9 +517,7 @@ def fddp(
     trajectory, and a solve that ends with gaps open says "infeasible_<reason>" (its X are the nodes).
     """
     t_start, cpu_start = time.perf_counter(), time.process_time()
-    u_min = None if u_min is None else np.asarray(u_min, dtype=np.float64)
-    u_max = None if u_max is None else np.asarray(u_max, dtype=np.float64)
-    U = _clip(np.array(u_init, dtype=np.float64), u_min, u_max)
+    U, u_min, u_max = _bounded_controls(u_init, u_min, u_max)
     X = np.array(x_init, dtype=np.float64)
     T = len(U)
     if T != cost.horizon or len(X) != T + 1:
@@ -531,9 +538,8 @@ def fddp(
             it -= 1
             reason = "time_limit"
             break
-        t0 = time.perf_counter()
-        A, B = linearize_all(dynamics, X, U)
-        lin_s += time.perf_counter() - t0
+        A, B, seconds = _linearize_timed(dynamics, X, U)
+        lin_s += seconds
         fresh = True
         dX, dU = _errors(dynamics, cost, X), U - cost.u_ref
         g = None if feasible else gaps
@@ -590,9 +596,8 @@ def fddp(
     if not feasible:
         reason = f"infeasible_{reason}"
     if not fresh or A is None:
-        t0 = time.perf_counter()
-        A, B = linearize_all(dynamics, X, U)
-        lin_s += time.perf_counter() - t0
+        A, B, seconds = _linearize_timed(dynamics, X, U)
+        lin_s += seconds
     r = _result(dynamics, cost, X, U, A, B, J, costs, it, reason, mu, mu_min, mu_max, u_min, u_max, regularization,
                 t_start, cpu_start, lin_s)
     r.gaps = gap_history
