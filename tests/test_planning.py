@@ -49,6 +49,9 @@ def test_plan_replays_within_1mm_and_ends_in_the_goal(scenes, env, contact, algo
     for key in ("env", "contact", "seed", "solved", "planning_time_s", "goal_distance_m", "propagations", "algorithm", "content_hash"):
         assert key in plan.meta
     assert plan.meta["goal_distance_m"] <= cfg.goal_fraction * scene.goal_radius  # well inside the disc
+    # the target's path: at least the straight line from its start to where the plan leaves it, and the sum of its steps
+    assert plan.meta["target_path_m"] >= np.linalg.norm(plan.states[-1, 1, :2] - plan.states[0, 1, :2]) - 1e-12
+    assert plan.meta["target_path_m"] == pytest.approx(sum(np.hypot(*(b - a)[1, :2]) for a, b in zip(plan.states, plan.states[1:])))
     assert len(plan) <= plan.meta["steps_searched"]
     # another contact model does not reproduce the plan: the replay really uses the model
     if contact == "weld":

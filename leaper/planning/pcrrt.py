@@ -116,6 +116,8 @@ def plan_scene(
         wall_s=stats.wall_s,
         cpu_s=stats.cpu_s,
         goal_distance_m=float(scene.goal_distance(plan.states[-1])),
+        target_path_m=plan.path_length(1),
+        hand_path_m=plan.path_length(0),
         propagations=stats.propagations,
         tree_size=result.tree_size,
         search_seed=stats.search_seed,

@@ -8,7 +8,7 @@
   a plan.npz copied without its plan.json is still refused for another scene
 - `meta` (str): plan.json's content as JSON, so the sidecar is a convenience, not a requirement
 `plan.json` holds the metadata (env, contact, seed, solved, planning_time_s, goal_distance_m,
-propagations, ...). Both are written to temporary files and renamed, npz last: a folder with a
+target_path_m and hand_path_m, propagations, ...). Both are written to temporary files and renamed, npz last: a folder with a
 `plan.npz` always has a complete plan.
 """
 
@@ -46,6 +46,11 @@ class Plan:
 
     def __len__(self) -> int:
         return len(self.controls)
+
+    def path_length(self, body: int) -> float:
+        """Metres body `body` (0 hand, 1 target, 2-3 cubes) travels along the plan's states: with the steps, how
+        roundabout a plan is (Env 3's KPIECE1 plans that take the target left before the gap on the right: 2.7-3.0 m)."""
+        return float(np.linalg.norm(np.diff(self.states[:, body, :2], axis=0), axis=1).sum())
 
     @property
     def env(self) -> str | None:
