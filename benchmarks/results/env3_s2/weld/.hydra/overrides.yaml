@@ -1,0 +1,8 @@
+- env=env3
+- planner.contact=weld
+- planner=kpiece
+- planner.time_limit=300
+- seed=2
+- train.torch_threads=1
+- env.physics.threads=1
+- progress=false
