@@ -502,7 +502,7 @@ def fddp(
     callback: Callable[[int, float, float], None] | None = None,
     regularization: str = "control",
 ) -> ILQRResult:
-    """Multiple shooting: FDDP (Mastalli et al. 2020, as Crocoddyl's SolverFDDP) from states `x_init` [T+1, nx] and controls `u_init`.
+    """Multiple shooting: FDDP (Mastalli et al. 2020; the loop of Crocoddyl's SolverFDDP) from nodes `x_init` [T+1, nx], controls `u_init`.
 
     Single shooting (`ilqr`) starts from the rollout of `u_init`, whose cost on a long contact-rich
     plan is chaotic in the first controls; here the trajectory starts at the given nodes (the plan's
