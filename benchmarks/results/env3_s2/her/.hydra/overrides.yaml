@@ -1,0 +1,6 @@
+- env=env3
+- reset=her
+- seed=2
+- train.torch_threads=1
+- env.physics.threads=1
+- progress=false
