@@ -1,0 +1,6 @@
+- env=env3
+- seed=0
+- reset.plan=/work/main/benchmarks/results/env3_s1/leaper/plan.npz
+- train.torch_threads=1
+- env.physics.threads=1
+- progress=false

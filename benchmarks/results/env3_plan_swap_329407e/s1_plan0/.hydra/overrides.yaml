@@ -1,0 +1,6 @@
+- env=env3
+- seed=1
+- reset.plan=/work/main/benchmarks/results/env3_s0/leaper/plan.npz
+- train.torch_threads=1
+- env.physics.threads=1
+- progress=false
