@@ -380,7 +380,7 @@ def ilqr(
             # The (barely regularised) model expects less than tol from a full step: take it if it helps, then stop.
             small = mu <= mu_min and -bp.expected(1.0) < tol * max(abs(J), 1e-12)
             for alpha in alphas[:1] if small else alphas:
-                Xn, Un = _forward(dynamics, X, U, bp.k, bp.K, alpha, u_min, u_max)
+                Xn, Un, _ = _forward(dynamics, X, U, bp.k, bp.K, alpha, u_min, u_max)
                 Jn = cost.total(dynamics, Xn, Un)
                 expected = -bp.expected(alpha)
                 if np.isfinite(Jn) and Jn < J and (J - Jn >= armijo * expected or expected <= 0):
@@ -531,8 +531,7 @@ def fddp(
     costs = [J]
     gap_history = [float(np.max(np.abs(gaps)))]
     mu, delta = max(mu_init, 0.0), 1.0
-    lin_s, reason, it, accepted, fresh = 0.0, "max_iterations", 0, False, False
-    A = B = None
+    lin_s, reason, it, fresh = 0.0, "max_iterations", 0, False  # fresh: (A, B) belong to the current (X, U)
     for it in range(1, max_iterations + 1):
         if max_seconds is not None and time.perf_counter() - t_start > max_seconds:
             it -= 1
@@ -595,7 +594,7 @@ def fddp(
             break
     if not feasible:
         reason = f"infeasible_{reason}"
-    if not fresh or A is None:
+    if not fresh:
         A, B, seconds = _linearize_timed(dynamics, X, U)
         lin_s += seconds
     r = _result(dynamics, cost, X, U, A, B, J, costs, it, reason, mu, mu_min, mu_max, u_min, u_max, regularization,
@@ -623,27 +622,18 @@ def _errors(dynamics, cost: QuadraticCost, X: np.ndarray) -> np.ndarray:
 
 
 def _forward(dynamics, X, U, k, K, alpha, u_min, u_max, x0=None, gaps=None):
-    """Roll out u = U + alpha k + K (x - X). Single shooting: from X[0], returns (Xn, Un). Multiple shooting
-    (`gaps` given): from `x0`, each node left (1 - alpha) of its gap short of the step's end; returns (Xn, Un, new gaps)."""
-    if gaps is None and x0 is None:
-        Xn = [X[0]]
-        Un = np.empty_like(U)
-        for t in range(len(U)):
-            u = U[t] + alpha * k[t] + K[t] @ _diff(dynamics, Xn[t], X[t])
-            Un[t] = _clip(u, u_min, u_max)
-            Xn.append(np.asarray(dynamics.step(Xn[t], Un[t], t), dtype=np.float64))
-        return np.stack(Xn), Un
+    """Roll out u = U + alpha k + K (x - X) from `x0` (default X[0]); returns (Xn, Un, new gaps). Single shooting
+    (`gaps` None): the new gaps are None. Multiple shooting: each node is left (1 - alpha) of its gap short of its
+    step's end, and the new gaps are those defects."""
     Xn, Un, fn = [], np.empty_like(U), []
-    x_end = np.asarray(x0, dtype=np.float64)
+    x_end = np.asarray(X[0] if x0 is None else x0, dtype=np.float64)
     for t in range(len(U) + 1):
-        if gaps is None or alpha == 1.0:
-            x = x_end
-        else:
-            x = _integrate(dynamics, x_end, (alpha - 1.0) * gaps[t])
+        x = x_end if gaps is None or alpha == 1.0 else _integrate(dynamics, x_end, (alpha - 1.0) * gaps[t])
         Xn.append(x)
-        fn.append(_diff(dynamics, x_end, x))
+        if gaps is not None:
+            fn.append(_diff(dynamics, x_end, x))
         if t == len(U):
             break
         Un[t] = _clip(U[t] + alpha * k[t] + K[t] @ _diff(dynamics, x, X[t]), u_min, u_max)
         x_end = np.asarray(dynamics.step(x, Un[t], t), dtype=np.float64)
-    return np.stack(Xn), Un, np.stack(fn)
+    return np.stack(Xn), Un, (np.stack(fn) if gaps is not None else None)

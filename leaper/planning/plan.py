@@ -49,7 +49,7 @@ class Plan:
 
     def path_length(self, body: int) -> float:
         """Metres body `body` (0 hand, 1 target, 2-3 cubes) travels along the plan's states: with the steps, how
-        roundabout a plan is (Env 3's KPIECE1 plans that take the target left before the gap on the right: 2.7-3.0 m)."""
+        roundabout a plan is (Env 3's KPIECE1 plans: 1.79 m for seed 0's, 2.72 and 3.03 m for the detours of seeds 1 and 2)."""
         return float(np.linalg.norm(np.diff(self.states[:, body, :2], axis=0), axis=1).sum())
 
     @property
