@@ -58,6 +58,8 @@ def test_command_help_marks_the_chosen_options_and_lists_a_users_scenes(tmp_path
         (["plan", "planner.contact=sticky"], "planner.contact='sticky': must be one of quasistatic, weld, dynamic"),
         (["plan", "planner.time_limit=0"], "planner.time_limit=0.0: must be > 0"),
         (["train", "planner.attempts=0"], "planner.attempts=0: must be >= 1"),
+        (["plan", "planner.select=longest"], "planner.select='longest': must be one of steps, progress"),
+        (["plan", "planner.progress_fraction=1"], "planner.progress_fraction=1.0: must be in (0, 1)"),
         (["eval", "controller=mpc"], "controller=mpc: unknown option"),
         (["train", "-m", "reset.alpha=0,0.5,3"], "reset.alpha=3.0"),
         (["train", "seed=[1,2"], "bad override syntax"),

@@ -8,6 +8,7 @@ from leaper.errors import ConfigError
 
 CONTACT_MODELS = ("quasistatic", "weld", "dynamic")
 ALGORITHMS = ("rrt", "kpiece", "est", "syclop_rrt", "syclop_est")
+SELECTIONS = ("steps", "progress")
 
 
 @dataclass
@@ -38,7 +39,11 @@ class PlannerConfig:
     cell_hand: float = 0.08  # kpiece: grid cell size (m) of the projection on the hand's x, y
     syclop_grid: int = 10  # syclop_*: cells per side of the target-xy decomposition of the table
     progress_period: float = 1.0  # seconds between progress lines (elapsed, tree size, best goal distance)
-    attempts: int = 1  # independent searches (seeds derived from seed); the plan with the fewest steps is kept
+    attempts: int = 1  # independent searches (seeds derived from seed); `select` says which solved plan is kept
+    # Which of the attempts' solved plans is kept: steps (the fewest steps) | progress (the fewest steps until the target
+    # is progress_fraction of its geodesic distance nearer the goal, around the walls: leaper/planning/progress.py).
+    select: str = "steps"
+    progress_fraction: float = 0.25
 
     def validate(self) -> "PlannerConfig":
         if self.contact not in CONTACT_MODELS:
@@ -66,5 +71,10 @@ class PlannerConfig:
         if not self.progress_period > 0:
             raise ConfigError(f"planner.progress_period={self.progress_period}: must be > 0 seconds")
         if self.attempts < 1:
-            raise ConfigError(f"planner.attempts={self.attempts}: must be >= 1 searches (the shortest solved plan is kept)")
+            raise ConfigError(f"planner.attempts={self.attempts}: must be >= 1 searches (planner.select says which solved plan is kept)")
+        if self.select not in SELECTIONS:
+            raise ConfigError(f"planner.select={self.select!r}: must be one of {', '.join(SELECTIONS)}")
+        if not 0 < self.progress_fraction < 1:
+            raise ConfigError(f"planner.progress_fraction={self.progress_fraction}: must be in (0, 1) (a fraction of the target's "
+                              "geodesic distance to the goal)")
         return self

@@ -26,6 +26,7 @@ from leaper.errors import PlanningFailed
 from leaper.planning.config import PlannerConfig
 from leaper.planning.physics import PushingModel
 from leaper.planning.plan import Plan
+from leaper.planning.progress import GeodesicField, progress_steps
 from leaper.planning.rollout import rollout
 from leaper.planning.shortcut import shortcut
 from leaper.scene import Scene
@@ -50,6 +51,7 @@ class PlannerStats:
     tree_edges: np.ndarray = field(default_factory=lambda: np.zeros((0, 2, 12)), repr=False)
     search_seed: int = 0  # the seed of the search whose plan was kept (= seed when planner.attempts = 1)
     attempt_steps: list = field(default_factory=list)  # steps of each attempt's plan, None if unsolved
+    attempt_progress_steps: list = field(default_factory=list)  # leaper.planning.progress.progress_steps of each, None if unsolved
 
 
 def attempt_seeds(seed: int, attempts: int) -> list[int]:
@@ -74,13 +76,16 @@ def plan_scene(
                              f"(planner.clearance={cfg.clearance:g} m); move the bodies in the scene file or lower planner.clearance")
     t0 = time.perf_counter()
     # planner.attempts: RRT's first solution is one random path, and its length varies a lot with the
-    # seed (Env 2, seeds 0-2: 237, 53, 104 steps); with attempts > 1 the plan with the fewest steps
+    # seed (Env 2, seeds 0-2: 237, 53, 104 steps); with attempts > 1 the plan planner.select prefers
     # is kept. Times and propagations below are totals over the attempts: the cost of this plan.
     results = [(s, _search_in_child(scene, cfg, s, progress, tree_max)) for s in attempt_seeds(seed, cfg.attempts)]
     plans = [expand(scene, cfg, r) if r.solved else None for _, r in results]  # shortcut, when on, before comparing
     attempt_steps = [len(p) if p is not None else None for p in plans]
+    geodesic = GeodesicField.of(scene)
+    attempt_progress = [progress_steps(geodesic, p.states, cfg.progress_fraction) if p is not None else None for p in plans]
+    rank = {"steps": attempt_steps, "progress": attempt_progress}[cfg.select]
     solved = [k for k, n in enumerate(attempt_steps) if n is not None]  # min() keeps the first of equals
-    chosen = (min(solved, key=lambda k: attempt_steps[k]) if solved
+    chosen = (min(solved, key=lambda k: (rank[k], attempt_steps[k])) if solved
               else min(range(len(results)), key=lambda k: results[k][1].best_goal_distance_m))
     search_seed, result = results[chosen]
     stats = PlannerStats(
@@ -98,6 +103,7 @@ def plan_scene(
         tree_edges=result.tree_edges,
         search_seed=int(search_seed),
         attempt_steps=attempt_steps,
+        attempt_progress_steps=attempt_progress,
     )
     if not result.solved:
         tries = f"{cfg.attempts} searches of " if cfg.attempts > 1 else ""
@@ -122,6 +128,8 @@ def plan_scene(
         tree_size=result.tree_size,
         search_seed=stats.search_seed,
         attempt_steps=stats.attempt_steps,
+        progress_steps=attempt_progress[chosen],
+        attempt_progress_steps=stats.attempt_progress_steps,
         algorithm=cfg.algorithm,
         substeps=cfg.substeps,
         control_dt=scene.control_dt,
