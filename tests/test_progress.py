@@ -80,3 +80,11 @@ def test_select_progress_keeps_the_attempt_fewest_steps_from_the_goal_in_geodesi
     np.testing.assert_array_equal(chosen.states, singles[best].states)
     assert shortest.meta["search_seed"] == seeds[min(range(4), key=lambda k: (len(singles[k]), k))]
     assert len(set(progress)) > 1  # the attempts differ, so the choice is a real one
+
+
+def test_a_goal_nearer_a_wall_than_the_half_diagonal_still_gets_a_field():
+    scene = load_scene("env3", ["env.goal.position=[0.5,0.5]"])  # 4 cm above the wall's top face: the target's face can touch it
+    field = GeodesicField.of(scene)
+    assert np.all(np.isfinite(field.distance))
+    assert float(field(scene.goal)) <= 0.05  # to the nearest free cell (2 cm) and back: small, not unreachable
+    assert float(field(scene.x_I[TARGET, :2])) > 0.8  # and from x_I the way is still round the wall

@@ -68,8 +68,15 @@ class GeodesicField:
             lengths.append(np.full(int(ok.sum()), cell * np.hypot(di, dj)))
         rows, cols, lengths = map(np.concatenate, (rows, cols, lengths))
         graph = coo_matrix((lengths, (rows, cols)), shape=(nx * ny, nx * ny)).tocsr()
-        gi, gj = np.rint((np.asarray(scene.goal) - (x0, y0)) / cell).astype(int)
+        # The search starts at the goal's cell or, for a goal nearer a wall than the half-diagonal, at the free cell
+        # nearest to it (its distance added).
+        goal = np.asarray(scene.goal)
+        gi, gj = np.clip(np.rint((goal - (x0, y0)) / cell).astype(int), 0, [nx - 1, ny - 1])
+        if not free[gi, gj]:
+            _, (ni, nj) = distance_transform_edt(~free, return_indices=True)
+            gi, gj = ni[gi, gj], nj[gi, gj]
         dist = dijkstra(graph, directed=False, indices=int(index[gi, gj])).reshape(nx, ny)
+        dist += np.hypot(xs[gi] - goal[0], ys[gj] - goal[1])
         dist[~free] = np.inf
         # A target whose centre is nearer a wall than its half-diagonal (a face against the wall, as Env 3's plans
         # slide it) lies in a blocked cell: it gets the nearest reachable cell's distance plus the offset to it.
