@@ -231,7 +231,7 @@ def check_planner_start(env: EnvConfig, planner: PlannerConfig) -> None:
     from leaper.scene import Scene
 
     scene = Scene(env)
-    problem = PushingModel(scene, planner.contact, planner.substeps, planner.clearance).problem(list(scene.x_I.reshape(-1)))
+    problem = PushingModel.of(scene, planner).problem(list(scene.x_I.reshape(-1)))
     if problem is not None:
         raise ConfigError(f"the start configuration x_I of {scene.name} is invalid for the planner: {problem} "
                           f"(planner.clearance={planner.clearance:g} m); move the bodies in the scene file or lower planner.clearance")

@@ -74,3 +74,46 @@ def test_clearance_refuses_a_cube_near_a_wall_but_not_the_hand(scene3):
     hand_near = scene3.x_I.copy()
     hand_near[HAND, 1] = scene3.walls[0][1] - scene3.walls[0][3] / 2 - 0.05 - 0.001  # fingertips 1 mm off the wall
     assert PushingModel(scene3, "quasistatic", 10, clearance=0.02).problem(list(hand_near.reshape(-1))) is None
+
+
+def test_planner_rim_keeps_cubes_clear_of_the_rim_mujoco_builds(scene1):
+    from leaper.envs.mjcf import build_model
+
+    model = build_model(scene1)
+    x0, x1, y0, y1 = scene1.table
+    inner = []  # MuJoCo's rim: the inner faces of its four boxes
+    for name, side in (("rim_xmin", +1), ("rim_xmax", -1), ("rim_ymin", +1), ("rim_ymax", -1)):
+        g = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_GEOM, name)
+        axis = 0 if name[4] == "x" else 1
+        inner.append(model.geom_pos[g][axis] + side * model.geom_size[g][axis])
+    clearance = 0.02
+    planner = PushingModel(scene1, "quasistatic", 10, clearance=clearance, rim=True)
+    np.testing.assert_allclose(planner._rim_inner, np.array(inner) + clearance * np.array([1, -1, 1, -1]), atol=1e-9)
+
+    def at_far_edge(gap, yaw=0.0):  # the target's nearest point `gap` metres from the far rim's inner face
+        state = scene1.x_I.copy()
+        reach = (abs(np.cos(yaw)) + abs(np.sin(yaw))) * scene1.cube_size / 2
+        state[TARGET] = [0.5, inner[3] - gap - reach, yaw]
+        return list(state.reshape(-1))
+
+    without = PushingModel(scene1, "quasistatic", 10, clearance=clearance)
+    assert without.problem(at_far_edge(0.001)) is None  # centres on the table: all the earlier plans asked
+    assert "rim" in planner.problem(at_far_edge(0.015)) and "rim" in planner.problem(at_far_edge(0.015, yaw=np.pi / 4))
+    assert planner.problem(at_far_edge(0.025)) is None and planner.problem(at_far_edge(0.025, yaw=np.pi / 4)) is None
+    hand_at_edge = scene1.x_I.copy()
+    hand_at_edge[HAND, 1] = y0  # the hand is bounded by its joints, not the rim
+    assert planner.problem(list(hand_at_edge.reshape(-1))) is None
+
+
+def test_a_rim_plan_replays_and_keeps_every_cube_clear_of_the_rim(scene1):
+    from dataclasses import replace
+
+    from leaper.planning import PlannerConfig, plan_scene, replay
+
+    cfg = replace(PlannerConfig(contact="weld", time_limit=120.0), rim=True)
+    plan, _ = plan_scene(scene1, cfg, 0)
+    assert plan.meta["planner"]["rim"] is True
+    replayed = replay(scene1, plan)  # with the rim test the plan was made with
+    assert np.max(np.abs(replayed - plan.states)[..., :2]) <= 1e-3 and scene1.in_goal(replayed[-1])
+    model = PushingModel.of(scene1, cfg)
+    assert all(model.problem(list(s.reshape(-1))) is None for s in plan.states)

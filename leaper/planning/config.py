@@ -26,6 +26,9 @@ class PlannerConfig:
     # Metres every cube keeps from every wall (0 = sliding along walls allowed, the earlier plans): a plan that
     # slides the target along a wall relies on friction the 2-D model knows only nominally.
     clearance: float = 0.02
+    # Cubes also keep `clearance` from MuJoCo's rim, half a cube outside each table edge (false: centres only stay on
+    # the table, the earlier plans, which may slide the target along the rim).
+    rim: bool = False
     # Replace the plan's transit detours (only the hand moves) by direct moves, checked by replay
     # (leaper/planning/shortcut.py); false keeps the search's path as found.
     shortcut: bool = True

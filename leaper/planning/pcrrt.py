@@ -70,7 +70,7 @@ def plan_scene(
     search-tree edges in the stats (for plan.rrd).
     """
     cfg = planner_cfg.validate()
-    start_problem = PushingModel(scene, cfg.contact, cfg.substeps, cfg.clearance).problem(list(scene.x_I.reshape(-1)))
+    start_problem = PushingModel.of(scene, cfg).problem(list(scene.x_I.reshape(-1)))
     if start_problem is not None:
         raise PlanningFailed(f"the start configuration x_I of {scene.name} is invalid for the planner: {start_problem} "
                              f"(planner.clearance={cfg.clearance:g} m); move the bodies in the scene file or lower planner.clearance")
@@ -142,7 +142,7 @@ def plan_scene(
 
 def expand(scene: Scene, cfg: PlannerConfig, result) -> Plan:
     """OMPL's knots and k-step controls -> one control per step, checked by replay from x_I."""
-    model = PushingModel(scene, cfg.contact, cfg.substeps, cfg.clearance)
+    model = PushingModel.of(scene, cfg)
     dt = scene.control_dt
     states, invalid = rollout(model, scene.x_I, result.controls, result.steps, dt)
     ends = np.concatenate([[0], np.cumsum(result.steps)])

@@ -76,7 +76,7 @@ class PushingModel:
     Python floats because this runs ~10^4 times per second inside OMPL's callbacks.
     """
 
-    def __init__(self, scene: Scene, contact: str, substeps: int, clearance: float = 0.0):
+    def __init__(self, scene: Scene, contact: str, substeps: int, clearance: float = 0.0, rim: bool = False):
         c = scene.config
         self.scene = scene
         self.contact = contact
@@ -127,9 +127,20 @@ class PushingModel:
         # nominally; MuJoCo under randomised physics then often sticks there. The hand may touch
         # walls: it is velocity-servoed and does not depend on sliding.
         self.clearance = float(clearance)
+        # planner.rim: MuJoCo's rim (leaper/envs/mjcf.py) stands half a cube outside each table edge, where the
+        # planner only bounds centres to the table; with rim=True a cube also keeps `clearance` from the rim, so a
+        # plan does not slide the target along it either (off by default: the earlier plans).
+        self.rim = bool(rim)
+        self._half_cube = s / 2
+        self._rim_inner = (x0 - s / 2 + self.clearance, x1 + s / 2 - self.clearance, y0 - s / 2 + self.clearance, y1 + s / 2 - self.clearance)
         self._q_walls_clear = [pymunk.Poly(None, w, radius=self.clearance) for w in self.wall_verts] if clearance > 0 else self._q_walls
         for q in {*self._q_walls, *self._q_walls_clear}:
             q.update(pymunk.Transform.identity())
+
+    @classmethod
+    def of(cls, scene: Scene, cfg) -> "PushingModel":
+        """The model a `PlannerConfig` plans with."""
+        return cls(scene, cfg.contact, cfg.substeps, cfg.clearance, cfg.rim)
 
     # --- geometry ----------------------------------------------------------------------------
     def _penetrates(self, a: pymunk.Shape, b: pymunk.Shape) -> bool:
@@ -160,6 +171,11 @@ class PushingModel:
             x, y = state[3 * i], state[3 * i + 1]
             if not (x0 <= x <= x1 and y0 <= y <= y1):
                 return "off the table"
+            if self.rim and i > 0:
+                reach = (abs(math.cos(state[3 * i + 2])) + abs(math.sin(state[3 * i + 2]))) * self._half_cube
+                r0, r1, s0, s1 = self._rim_inner
+                if x - reach < r0 or x + reach > r1 or y - reach < s0 or y + reach > s1:
+                    return "a cube within planner.clearance of the table's rim"
         radius = (self.hand_radius, self.cube_radius, self.cube_radius, self.cube_radius)
         shapes = [None] * 4  # query shapes of each body, posed on first use
 

@@ -42,9 +42,9 @@ def replay(scene: Scene, plan: Plan, contact: str | None = None, substeps: int |
     """
     contact = contact or plan.meta.get("contact", "quasistatic")
     substeps = int(substeps or plan.meta.get("substeps", DEFAULT_SUBSTEPS))
-    # Plans made before planner.clearance existed have no clearance in their planner config: 0.
-    clearance = float(plan.meta.get("planner", {}).get("clearance", 0.0))
-    model = PushingModel(scene, contact, substeps, clearance)
+    # Plans made before planner.clearance (or planner.rim) existed have none in their planner config: 0 (false).
+    made_with = plan.meta.get("planner", {})
+    model = PushingModel(scene, contact, substeps, float(made_with.get("clearance", 0.0)), bool(made_with.get("rim", False)))
     steps = control_steps(plan.durations, scene.control_dt)
     states, _ = rollout(model, scene.x_I, plan.controls, steps, scene.control_dt)
     return states.reshape(-1, 4, 3)

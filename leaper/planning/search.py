@@ -51,7 +51,7 @@ class _Problem:
 
     def __init__(self, scene: Scene, cfg: PlannerConfig):
         self.scene = scene
-        self.model = PushingModel(scene, cfg.contact, cfg.substeps, cfg.clearance)
+        self.model = PushingModel.of(scene, cfg)
         self.goal = (float(scene.goal[0]), float(scene.goal[1]))
         self.propagations = 0
         self.goal_evaluations = 0
