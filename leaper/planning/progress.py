@@ -12,7 +12,9 @@ default a quarter) of its geodesic distance nearer the goal. On Env 3's five QS 
 that QS LeaPER learned from S took 43 and 29 steps (seed 0's KPIECE1 and RRT plans, 0.50 and 0.39 from S) and the three it
 did not took 64, 92 and 122 (seed 1's of 124 and 262 steps, seed 2's of 393; 0.00 each), while the steps of the plans
 (217, 122 against 124, 262, 393) did not tell them apart. `planner.select=progress` keeps the solved attempt with the fewest
-progress steps (fewest steps among equals); `steps` (the default) the one with the fewest steps.
+progress steps (fewest steps among equals); `steps` (the default) the one with the fewest steps. Tested forward on
+Env 3 (8 attempts, seeds 0-2) it gave 0.26 / 0.81 / 0.00 from S against the seeds' own single plans' 0.50 / 0.00 / 0.00
+(docs/results.md), so it is an option, not a default.
 """
 
 from __future__ import annotations
@@ -20,8 +22,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.sparse import coo_matrix
 from scipy.ndimage import distance_transform_edt
+from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from leaper.scene import TARGET, Scene, penetration
