@@ -269,6 +269,10 @@ def test_a_frontier_curriculum_run_resumes_to_the_uninterrupted_result(tmp_path,
     assert (killed / "plan_states.csv").read_text() == (full / "plan_states.csv").read_text()
     states = read_checkpoint(full / "checkpoints" / "final.pt")["plan_states"]
     assert sum(states["started"]) == 12  # alpha 1: every training episode started from the plan
+    last = rows(full)[-1]  # metrics.csv's plan-state counts agree with plan_states.csv's estimates
+    with open(full / "plan_states.csv") as f:
+        estimates = [float(r["success_estimate"]) for r in csv.DictReader(f) if r["episodes"] == last["episodes"]]
+    assert int(last["plan_states"]) == len(estimates) and int(last["plan_learned"]) == sum(e >= 0.5 for e in estimates)
 
 
 def test_the_policy_file_evaluates_like_its_checkpoint_and_is_not_a_training_checkpoint(tmp_path, plan_file, full_dir):

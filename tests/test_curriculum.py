@@ -35,6 +35,18 @@ def test_estimates_and_frontier_follow_the_episodes():
     assert s.frontier() in range(23, 28)
 
 
+def test_learned_states_count_competence_that_a_failing_segment_hides_from_the_frontier():
+    """Success from states 5-19 and 30-39, failure in between: the frontier stays at the failing
+    segment's end while the learned count sees both learned segments."""
+    s = PlanStateSampler(STATES, "uniform", bandwidth=1.0)
+    assert s.learned() == 40  # unvisited: p = 0.5 everywhere
+    idx = np.random.default_rng(0).integers(0, 40, size=4000)
+    s.record(idx, ((idx >= 5) & (idx < 20)) | (idx >= 30))
+    assert s.frontier() in range(29, 32)
+    assert s.learned() in range(23, 28)  # 25 states succeed, give or take the smoothing at the edges
+    assert s.learned(threshold=1.01) == 0
+
+
 def test_frontier_draws_concentrate_at_the_frontier_and_starve_nothing():
     s = PlanStateSampler(STATES, "frontier", floor=0.2, bandwidth=1.0)
     mastered_from(s, 25, episodes=2000)

@@ -147,17 +147,25 @@ def test_the_plan_frontier_is_reported_for_runs_that_record_it(tmp_path):
 
     for mode, fronts in (("uniform", [100, 95, 90]), ("frontier", [100, 70, 40])):
         for seed in (0, 1):
-            rows = ["episodes,env_steps,updates,wall_s,success_rate,plan_frontier,plan_states"]
-            rows += [f"{100 * k},{100 * k},{100 * k},{k},0.0,{f - 10 * seed},100" for k, f in enumerate(fronts)]
+            # The frontier runs count learned states in metrics.csv (plan_learned = 120 - frontier); the uniform
+            # runs predate that column, so the report counts them from plan_states.csv (100 - frontier).
+            learned = mode == "frontier"
+            rows = ["episodes,env_steps,updates,wall_s,success_rate,plan_frontier,plan_states" + ",plan_learned" * learned]
+            rows += [f"{100 * k},{100 * k},{100 * k},{k},0.0,{f - 10 * seed},100" + f",{120 - f + 10 * seed}" * learned
+                     for k, f in enumerate(fronts)]
+            states = ["episodes,state,success_estimate,probability,started"]
+            states += [f"{100 * k},{i},{0.9 if i >= f - 10 * seed else 0.1},0.01,1" for k, f in enumerate(fronts) for i in range(100)]
             cfg = {"env": {"name": "env3"}, "reset": {"alpha": 0.5, "plan": None, "plan_sampling": mode}, "seed": seed}
             make_run(tmp_path / mode / str(seed), "train", cfg,
-                     {"metrics.csv": "\n".join(rows) + "\n", "eval.json": eval_json("env3", "policy", 0.0)})
+                     {"metrics.csv": "\n".join(rows) + "\n", "eval.json": eval_json("env3", "policy", 0.0),
+                      **({} if learned else {"plan_states.csv": "\n".join(states) + "\n"})})
     curves = {c.method: c for c in agg.learning_curves(find_runs([tmp_path]), "plan_frontier_fraction")}
     assert set(curves) == {"QS LeaPER [reset.plan_sampling=frontier]", "QS LeaPER [reset.plan_sampling=uniform]"}
     np.testing.assert_allclose(curves["QS LeaPER [reset.plan_sampling=frontier]"].mean, [0.95, 0.65, 0.35])
     text = build_report([tmp_path], tmp_path / "report")[0].read_text()
     assert "## Plan-state frontier" in text and (tmp_path / "report" / "plan_frontier.png").is_file()
-    assert "| env3 | QS LeaPER [reset.plan_sampling=frontier] | 2 | 200 | 0.35 |" in text
+    assert "| env3 | QS LeaPER [reset.plan_sampling=frontier] | 2 | 200 | 0.35 | 0.85 |" in text
+    assert "| env3 | QS LeaPER [reset.plan_sampling=uniform] | 2 | 200 | 0.85 | 0.15 |" in text
 
 
 def test_a_resumed_run_is_reported_with_the_episodes_and_training_time_it_really_had(tmp_path):

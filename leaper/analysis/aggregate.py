@@ -33,12 +33,15 @@ class Curve:
 
 
 def learning_curves(train_runs: list[Run], key: str = "success_rate") -> list[Curve]:
-    """Per env and method, `key` of metrics.csv (success_rate; or plan_frontier_fraction, below) vs episodes."""
+    """Per env and method, `key` of metrics.csv vs episodes: success_rate, or `<column>_fraction` for a
+    plan-state count (plan_frontier, plan_learned) as a fraction of the plan's length."""
     groups: dict[tuple[str, str], list[list[dict]]] = defaultdict(list)
     for run in train_runs:
         rows = run.metrics()
-        if rows and key == "plan_frontier_fraction":
-            rows = [{**r, key: r["plan_frontier"] / r["plan_states"]} for r in rows if r.get("plan_states")]
+        column = key.removesuffix("_fraction")
+        if rows and column != key:  # runs that predate the column have none and are left out
+            rows = [{**r, key: r[column] / r["plan_states"]} for r in rows
+                    if r.get("plan_states") and np.isfinite(r.get(column, np.nan))]
         if rows:
             groups[(run.env, run.method)].append(rows)
     curves = []

@@ -267,10 +267,17 @@ def _markdown(runs: list[Run], threshold: float, paths, headline: list[str]) -> 
             lines += ["## Plan-state frontier", "", f"![plan frontier]({figures[-1].file})", "",
                       "`plan_frontier` of `metrics.csv` as a fraction of the plan's length: the earliest plan state from "
                       "which every later state's running training success is >= 0.5 (1 = none yet, 0 = the whole plan; "
-                      "`leaper/learning/curriculum.py`). It moves towards 0 as competence grows back along the plan.", "",
-                      "| env | method | seeds | at episodes | frontier / plan length |", "|---|---|---|---|---|"]
-            lines += [f"| {c.env} | {c.method} | {c.seeds} | {int(c.episodes[-1])} | {c.mean[-1]:.2f} |"
-                      for c in sorted(frontier, key=lambda c: (c.env, order_key(c.method)))]
+                      "`leaper/learning/curriculum.py`). It moves towards 0 as competence grows back along the plan. "
+                      "One failing segment holds it back however much is learned before it, so the last column counts "
+                      "`plan_learned`, the states whose estimate is >= 0.5 wherever they lie (for runs that predate that column, "
+                      "counted from `plan_states.csv`).", "",
+                      "| env | method | seeds | at episodes | frontier / plan length | learned states / plan length |",
+                      "|---|---|---|---|---|---|"]
+            learned = {(c.env, c.method): c for c in agg.learning_curves(train, "plan_learned_fraction")}
+            for c in sorted(frontier, key=lambda c: (c.env, order_key(c.method))):
+                n = learned.get((c.env, c.method))
+                share = f"{n.mean[-1]:.2f}" if n is not None and n.seeds == c.seeds and n.episodes[-1] == c.episodes[-1] else "-"
+                lines.append(f"| {c.env} | {c.method} | {c.seeds} | {int(c.episodes[-1])} | {c.mean[-1]:.2f} | {share} |")
             lines.append("")
         rows = agg.episodes_to_threshold(train, threshold)
         figures.append(Figure(f"episodes_to_{int(threshold * 100)}", "episodes_to_threshold", rows, {"threshold": threshold}))

@@ -17,6 +17,7 @@ from __future__ import annotations
 import csv
 import json
 import re
+from collections import defaultdict
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
@@ -134,7 +135,21 @@ class Run:
         if self._metrics is None:
             with open(self.path / "metrics.csv", newline="") as f:
                 self._metrics = [{k: _num(v) for k, v in row.items()} for row in csv.DictReader(f)]
+            learned = self._plan_learned() if self._metrics and "plan_learned" not in self._metrics[0] else {}
+            for row in self._metrics:  # runs that predate metrics.csv's plan_learned: count it from plan_states.csv
+                if row["episodes"] in learned:
+                    row["plan_learned"] = learned[row["episodes"]]
         return [dict(row) for row in self._metrics]
+
+    def _plan_learned(self) -> dict[float, float]:
+        """Per evaluation, the plan states whose estimate in plan_states.csv is >= 0.5 (`curriculum.learned`)."""
+        if not (self.path / "plan_states.csv").is_file():
+            return {}
+        learned: dict[float, float] = defaultdict(float)
+        with open(self.path / "plan_states.csv", newline="") as f:
+            for row in csv.DictReader(f):
+                learned[_num(row["episodes"])] += _num(row["success_estimate"]) >= 0.5
+        return learned
 
     @property
     def method(self) -> str:

@@ -18,6 +18,8 @@ unvisited state count as p = 0.5, i.e. as interesting.
 
 The *frontier* reported in metrics.csv is the earliest plan state from which every later state's
 estimate is >= 0.5: it should move from the end of the plan towards its start as learning goes on.
+One failing segment in the middle of the plan holds the frontier back however much is learned before
+it, so metrics.csv also counts the *learned* states, those whose estimate is >= 0.5 wherever they are.
 """
 
 from __future__ import annotations
@@ -74,6 +76,10 @@ class PlanStateSampler:
         """Earliest plan state from which every later state's estimate is >= threshold (len if none)."""
         below = np.flatnonzero(self.estimates() < threshold)
         return int(below[-1]) + 1 if len(below) else 0
+
+    def learned(self, threshold: float = 0.5) -> int:
+        """How many plan states have an estimate >= threshold, wherever they lie on the plan."""
+        return int((self.estimates() >= threshold).sum())
 
     # --- ResetDistribution source -------------------------------------------------------------
     def sample_indices(self, rng: np.random.Generator, n: int) -> np.ndarray:

@@ -165,6 +165,7 @@ class Trainer:
         sampler = self.plan_sampler
         if sampler is not None:
             row["plan_frontier"] = sampler.frontier()
+            row["plan_learned"] = sampler.learned()
             row["plan_states"] = len(sampler)
         policy = self.policy()
         for cb in self.callbacks:

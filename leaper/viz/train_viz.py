@@ -17,7 +17,7 @@ from leaper.scene import TARGET, Scene
 from leaper.viz.common import log_bodies, log_scene, open_recording, rr
 
 EVAL_KEYS = ("success_rate", "eval_goal_distance_m")
-TRAIN_KEYS = ("train_success_rate", "plan_reset_fraction", "plan_frontier", "loss_actor", "loss_value", "q_mean")
+TRAIN_KEYS = ("train_success_rate", "plan_reset_fraction", "plan_frontier", "plan_learned", "loss_actor", "loss_value", "q_mean")
 
 
 class TrainRecording:
