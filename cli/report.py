@@ -1,10 +1,11 @@
-"""`leaper report RUN_OR_SWEEP_FOLDER... [--out DIR] [--threshold 0.8] [--into FILE.md ...]`
+"""`leaper report RUN_OR_SWEEP_FOLDER... [--out DIR] [--threshold 0.8] [--into FILE.md ...] [--by-plan]`
 
 Finds every run below the given folders by its saved config and artifacts, and writes report.md
 with the paper's figures (PNG and SVG) and tables. Examples:
   leaper report outputs/multirun/train/2026-12-12/10-00-00
   leaper report outputs/multirun --out results/report
   leaper report benchmarks/results/env1_s0 --into README.md   # also rewrite README's headline block
+  leaper report benchmarks/results/env3_s0/leaper benchmarks/results/env3_plan_swap_329407e --by-plan   # one group per plan
 """
 
 from __future__ import annotations
@@ -24,6 +25,9 @@ def main(argv: list[str]) -> None:
     ap.add_argument("--threshold", type=float, default=0.8, help="success rate for 'episodes to success' (default 0.8)")
     ap.add_argument("--into", action="append", default=[], metavar="FILE",
                     help="also write the headline table into FILE's headline block (repeatable)")
+    ap.add_argument("--by-plan", action="store_true",
+                    help="group LeaPER runs by the plan they trained from (its content), not by the planner settings "
+                         "that made it: runs of several learner seeds on one plan form one curve")
     args = ap.parse_args(argv)
     from pathlib import Path
 
@@ -61,7 +65,7 @@ def _report_into(args, out, command: str):
             text = target.read_text()
             replace_headline_block(text, [], command, where=f"--into {f}")  # its markers, checked now
             targets[f] = target, text
-        md, headline = build_report(args.paths, out, args.threshold, need_headline=bool(targets))
+        md, headline = build_report(args.paths, out, args.threshold, need_headline=bool(targets), by_plan=args.by_plan)
         for f, (target, text) in targets.items():
             tmp = target.with_name(f".{target.name}.leaper-report.tmp")
             pending.append(tmp)
@@ -79,7 +83,7 @@ def _report_into(args, out, command: str):
                 tmp.unlink()
 
 
-def build_report(paths, out, threshold: float = 0.8, need_headline: bool = False):
+def build_report(paths, out, threshold: float = 0.8, need_headline: bool = False, by_plan: bool = False):
     """Write the report folder `out`; return its report.md and the headline table's lines.
 
     The folder is built beside `out` and renamed into place, so a failed report never leaves a
@@ -91,7 +95,7 @@ def build_report(paths, out, threshold: float = 0.8, need_headline: bool = False
     from leaper.analysis.report import compose_report
     from leaper.viz.report_figures import draw
 
-    report = compose_report(paths, threshold, need_headline)
+    report = compose_report(paths, threshold, need_headline, by_plan)
     out = Path(out)
     tmp = Path(tempfile.mkdtemp(prefix=".report.", dir=out.parent if out.parent.exists() else None))
     try:

@@ -341,3 +341,34 @@ def test_a_setting_that_varies_only_within_another_method_does_not_label_runs_at
     assert methods["weld"] == "Weld LeaPER [agent.action_l2=0.05, reset.plan_sampling=uniform]"
     assert methods["weld_frontier"] == "Weld LeaPER [agent.action_l2=1.0, reset.plan_sampling=frontier]"
     assert methods["qs_uniform"] == "QS LeaPER [reset.plan_sampling=uniform]"  # at the l2 default, its method all at it
+
+
+def test_by_plan_groups_learners_of_one_plan_however_each_got_it(tmp_path):
+    """A plan-swap study: seeds 0 and 1 each plan their own plan, and each also trains from the other's (reset.plan).
+    By settings the own-plan runs form one group; --by-plan gives one group per plan, both learner seeds in each."""
+    from leaper.cli.report import main as report_main
+    from leaper.planning.plan import Plan
+
+    def a_plan(steps, shift):
+        states = np.zeros((steps + 1, 4, 3))
+        states[:, 1, 0] = np.linspace(0.1, 0.5, steps + 1) + shift
+        return Plan(states, np.zeros((steps, 3)), np.full(steps, 0.1), {"env": "env3", "contact": "quasistatic", "steps": steps})
+
+    plans = {0: a_plan(40, 0.0), 1: a_plan(60, 0.01)}
+    final = {(0, 0): 0.5, (1, 0): 0.3, (0, 1): 0.0, (1, 1): 0.1}  # (learner seed, plan seed) -> final success
+    for (seed, of), rate in final.items():
+        folder = tmp_path / f"s{seed}_plan{of}"
+        given = None if seed == of else str(tmp_path / f"s{of}_plan{of}" / "plan.npz")
+        cfg = {"env": {"name": "env3"}, "reset": {"alpha": 0.5, "plan": given}, "planner": {"contact": "quasistatic"}, "seed": seed}
+        make_run(folder, "train", cfg, {"metrics.csv": metrics_csv([0.0, rate]), "eval.json": eval_json("env3", "policy", rate)})
+        Plan(plans[of].states, plans[of].controls, plans[of].durations, dict(plans[of].meta)).save(folder)  # a copy, saved again
+
+    by_settings = {c.method: c.seeds for c in agg.learning_curves(find_runs([tmp_path]))}
+    assert by_settings["QS LeaPER [reset.plan=planner]"] == 2  # the own-plan runs: one group though their plans differ
+    curves = {c.method: c for c in agg.learning_curves(find_runs([tmp_path], by_plan=True))}
+    assert len(curves) == 2 and all(c.seeds == 2 for c in curves.values())
+    (forty,) = [c for m, c in curves.items() if "reset.plan=40 steps #" in m]
+    (sixty,) = [c for m, c in curves.items() if "reset.plan=60 steps #" in m]
+    np.testing.assert_allclose([forty.mean[-1], sixty.mean[-1]], [0.4, 0.05])
+    report_main([str(tmp_path), "--by-plan", "--out", str(tmp_path / "report")])
+    assert "QS LeaPER [reset.plan=40 steps #" in (tmp_path / "report" / "report.md").read_text()

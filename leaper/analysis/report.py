@@ -218,9 +218,10 @@ class Report:
     headline: list[str]  # the headline table's lines (empty without completed train runs)
 
 
-def compose_report(paths: list[str | Path], threshold: float = 0.8, need_headline: bool = False) -> Report:
-    """The report of the runs under `paths`; with `need_headline`, no completed train run is an error."""
-    runs = find_runs(paths)
+def compose_report(paths: list[str | Path], threshold: float = 0.8, need_headline: bool = False, by_plan: bool = False) -> Report:
+    """The report of the runs under `paths`; with `need_headline`, no completed train run is an error; with `by_plan`,
+    LeaPER runs are grouped by the plan they trained from (`find_runs`)."""
+    runs = find_runs(paths, by_plan)
     if not runs:
         raise ArtifactError(f"no run folders (with .hydra/config.yaml) under {', '.join(map(str, paths))}")
     train = [r for r in runs if r.ok and r.command == "train"]

@@ -15,6 +15,7 @@ Runs that did not complete, or lack an artifact their command always writes, are
 from __future__ import annotations
 
 import csv
+import hashlib
 import json
 import re
 from collections import defaultdict
@@ -22,6 +23,7 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import yaml
 
 from leaper.config import flatten
@@ -84,6 +86,7 @@ class Run:
     problems: list[str] = field(default_factory=list)
     info: dict[str, Any] = field(default_factory=dict)  # run.json: command, status, wall_s, ...
     variant: str = ""  # settings that set this run apart from other runs of its env and command (see label_variants)
+    by_plan: bool = False  # `leaper report --by-plan`: reset.plan names the plan's content; planner.* is left out
     _metrics: list[dict[str, float]] | None = field(default=None, repr=False, compare=False)
     _json: dict[str, dict[str, Any]] = field(default_factory=dict, repr=False, compare=False)
 
@@ -187,7 +190,7 @@ class Run:
         for key, value in flat.items():
             if key in INERT_KEYS or key.startswith("hydra."):
                 continue
-            if (self.is_her and (key.startswith(("reset.", "planner.")))) or (given_plan and key.startswith("planner.")):
+            if (self.is_her and (key.startswith(("reset.", "planner.")))) or ((given_plan or self.by_plan) and key.startswith("planner.")):
                 continue
             out[key] = self._plan_label() if key == "reset.plan" else setting_text(value)
         return out
@@ -219,7 +222,10 @@ class Run:
 
     def _plan_label(self) -> str:
         """reset.plan as a label: `planner` when the run planned its own plan, or was given the plan it would have
-        planned (see `_plan_is_own`); else the given plan's steps (from the plan.json the run keeps)."""
+        planned (see `_plan_is_own`); else the given plan's steps (from the plan.json the run keeps).
+        With `by_plan`, the plan the run trained from, by content, however it came to the run."""
+        if self.by_plan:
+            return self._plan_content_label()
         if not self.config.get("reset", {}).get("plan"):
             return "planner"
         try:
@@ -227,6 +233,19 @@ class Run:
         except (OSError, json.JSONDecodeError):
             return Path(str(self.config["reset"]["plan"])).parent.name or "given"
         return "planner" if self._plan_is_own(meta) else f"{meta.get('steps', '?')} steps"
+
+    def _plan_content_label(self) -> str:
+        """`<steps> steps #<digest>` of the plan.npz the run keeps: runs that trained from one plan share it, whether
+        they planned it or were given it (the digest is of the arrays: a copy saved again is the same plan)."""
+        from leaper.errors import ArtifactError
+        from leaper.planning.plan import Plan
+
+        try:
+            plan = Plan.load(self.path / "plan.npz")
+        except ArtifactError:
+            return "no plan.npz"
+        digest = hashlib.sha256(b"".join(np.ascontiguousarray(a).tobytes() for a in (plan.states, plan.controls, plan.durations)))
+        return f"{len(plan)} steps #{digest.hexdigest()[:8]}"
 
     def _plan_is_own(self, meta: dict[str, Any]) -> bool:
         """Whether a given plan (its plan.json `meta`) is the one this run would have planned without it: planned
@@ -294,8 +313,10 @@ def _command_from_hydra(path: Path) -> str:
         return "?"
 
 
-def find_runs(paths: list[str | Path]) -> list[Run]:
-    """Every run folder at or below the given paths (sweep folders, run folders, or parents of both)."""
+def find_runs(paths: list[str | Path], by_plan: bool = False) -> list[Run]:
+    """Every run folder at or below the given paths (sweep folders, run folders, or parents of both). With `by_plan`,
+    LeaPER runs are told apart by the plan they trained from (its content) instead of the planner settings that made
+    it, so runs of several learner seeds on one plan form one group (a plan-by-seed study, `leaper report --by-plan`)."""
     found: dict[Path, Run] = {}
     for p in map(Path, paths):
         for cfg in sorted(p.rglob(".hydra/config.yaml")) if p.is_dir() else []:
@@ -304,6 +325,8 @@ def find_runs(paths: list[str | Path]) -> list[Run]:
     # A `seeds=[...]` train run's folder holds its seeds' run folders (seed_<k>/), found above; it is not a run itself.
     found = {f: r for f, r in found.items() if not (r.command == "train" and r.config.get("seeds"))}
     runs = sorted(found.values(), key=lambda r: natural_key(str(r.path)))
+    for run in runs:
+        run.by_plan = by_plan
     label_variants(runs)
     return runs
 
