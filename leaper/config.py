@@ -231,10 +231,9 @@ def check_planner_start(env: EnvConfig, planner: PlannerConfig) -> None:
     from leaper.scene import Scene
 
     scene = Scene(env)
-    problem = PushingModel.of(scene, planner).problem(list(scene.x_I.reshape(-1)))
+    problem = PushingModel.start_problem(scene, planner)
     if problem is not None:
-        raise ConfigError(f"the start configuration x_I of {scene.name} is invalid for the planner: {problem} "
-                          f"(planner.clearance={planner.clearance:g} m); move the bodies in the scene file or lower planner.clearance")
+        raise ConfigError(problem)
 
 
 def scene_config(scene: str | Path = "env1", overrides: Sequence[str] = ()) -> EnvConfig:

@@ -71,6 +71,9 @@ def test_command_help_marks_the_chosen_options_and_lists_a_users_scenes(tmp_path
         (["train", "env=env2", "env.cubes.others=[[0.5,0.42,0.0],[0.61,0.47,0.0]]"], "cube2 overlaps a wall; fix the poses"),
         (["plan", "env=env2", "env.cubes.others=[[0.4,0.33,0.0],[0.76,0.58,-0.2]]"],
          "invalid for the planner: a cube within planner.clearance of a wall (planner.clearance=0.02 m)"),
+        (["plan", "planner.rim=true", "env.cubes.others=[[0.3,0.785,0.0],[0.7,0.2,0.0]]"],
+         "a cube within planner.clearance of the table's rim (planner.clearance=0.02 m, planner.rim=true); move the bodies "
+         "in the scene file or lower planner.clearance or set planner.rim=false"),
         (["train", "reset.uniform=0.2"], "reset.uniform=0.2: uniform resets exist only in the CartPole study (`leaper ablate`)"),
         (["train", "reset.optimal=0.1"], "reset.optimal=0.1: optimal resets exist only in the CartPole study"),
         (["train", "-m", "seed=0,-1"], "seed=-1"),

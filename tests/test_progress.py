@@ -78,8 +78,9 @@ def test_select_progress_keeps_the_attempt_fewest_steps_from_the_goal_in_geodesi
     best = min(range(4), key=lambda k: (progress[k], len(singles[k]), k))
     assert p_stats.search_seed == seeds[best] and chosen.meta["progress_steps"] == progress[best]
     np.testing.assert_array_equal(chosen.states, singles[best].states)
-    assert shortest.meta["search_seed"] == seeds[min(range(4), key=lambda k: (len(singles[k]), k))]
-    assert len(set(progress)) > 1  # the attempts differ, so the choice is a real one
+    fewest = min(range(4), key=lambda k: (len(singles[k]), k))
+    assert shortest.meta["search_seed"] == seeds[fewest]
+    assert best != fewest  # the two rules keep different plans here, so the test sees which rule was applied
 
 
 def test_a_goal_nearer_a_wall_than_the_half_diagonal_still_gets_a_field():

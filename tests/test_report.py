@@ -234,9 +234,9 @@ def test_a_run_given_the_plan_it_would_have_planned_pools_with_runs_that_planned
     curve, one mean); a plan of another seed, env, contact model or planner setting stays a variant of its own."""
     planner = {"contact": "quasistatic", "algorithm": "rrt", "attempts": 1, "time_limit": 60.0}
 
-    def lea(name, seed, plan_meta=None):
+    def lea(name, seed, plan_meta=None, run_planner=planner):
         cfg = {"env": {"name": "env2"}, "reset": {"alpha": 0.5, "plan": None if plan_meta is None else "/plans/p/plan.npz"},
-               "planner": planner, "seed": seed}
+               "planner": run_planner, "seed": seed}
         files = {"metrics.csv": metrics_csv([0.5]), "eval.json": eval_json("env2", "policy", 0.5)}
         meta = {"env": "env2", "contact": "quasistatic", "seed": seed, "steps": 134, "planner": {**planner, "time_limit": 300.0}}
         files["plan.json"] = json.dumps({**meta, **(plan_meta or {})})  # a train run keeps the plan.json of the plan it used
@@ -248,8 +248,10 @@ def test_a_run_given_the_plan_it_would_have_planned_pools_with_runs_that_planned
     lea("other_env", 0, {"env": "env1"})
     lea("other_setting", 0, {"planner": {**planner, "attempts": 8}})
     lea("other_contact", 0, {"planner": {**planner, "contact": "weld"}, "contact": "quasistatic"})
+    # a newer run (its config has planner.rim, at the default) given a plan made before planner.rim existed
+    lea("given_older_plan", 0, {}, {**planner, "rim": False})
     methods = {r.path.name: r.method for r in find_runs([tmp_path])}
-    assert methods["own_s1"] == methods["given_s0"] == "QS LeaPER [reset.plan=planner]"
+    assert methods["own_s1"] == methods["given_s0"] == methods["given_older_plan"] == "QS LeaPER [reset.plan=planner]"
     assert {methods[k] for k in ("other_seed", "other_env", "other_setting", "other_contact")} == {"QS LeaPER [reset.plan=134 steps]"}
 
 
@@ -370,5 +372,15 @@ def test_by_plan_groups_learners_of_one_plan_however_each_got_it(tmp_path):
     (forty,) = [c for m, c in curves.items() if "reset.plan=40 steps #" in m]
     (sixty,) = [c for m, c in curves.items() if "reset.plan=60 steps #" in m]
     np.testing.assert_allclose([forty.mean[-1], sixty.mean[-1]], [0.4, 0.05])
+    # HER has no plan; a LeaPER run without the plan.npz it trained from cannot be grouped and is listed as incomplete
+    make_run(tmp_path / "her", "train", {"env": {"name": "env3"}, "reset": {"alpha": 0.0}, "seed": 0},
+             {"metrics.csv": metrics_csv([0.0, 0.2]), "eval.json": eval_json("env3", "policy", 0.2)})
+    make_run(tmp_path / "no_plan", "train", {"env": {"name": "env3"}, "reset": {"alpha": 0.5, "plan": None}, "seed": 2},
+             {"metrics.csv": metrics_csv([0.0, 0.9]), "eval.json": eval_json("env3", "policy", 0.9)})
+    runs = {r.path.name: r for r in find_runs([tmp_path], by_plan=True)}
+    assert runs["her"].ok and runs["her"].method == "HER"
+    assert not runs["no_plan"].ok and "missing plan.npz" in runs["no_plan"].problems[0]
+    assert {c.method: c.seeds for c in agg.learning_curves([r for r in runs.values() if r.ok])} == {
+        "HER": 1, **{m: 2 for m in curves}}
     report_main([str(tmp_path), "--by-plan", "--out", str(tmp_path / "report")])
     assert "QS LeaPER [reset.plan=40 steps #" in (tmp_path / "report" / "report.md").read_text()

@@ -256,9 +256,14 @@ class Run:
         planner = meta.get("planner")
         if not isinstance(planner, dict) or meta.get("env") != self.env or meta.get("seed") != self.seed:
             return False
+        from dataclasses import asdict
+
+        from leaper.planning.config import PlannerConfig
+
         inert = INERT_KEYS - {"planner.contact"}
         own = {k: v for k, v in flatten({"planner": self.config.get("planner", {})}).items() if k not in inert}
-        used = {k: v for k, v in flatten({"planner": planner}).items() if k not in inert}
+        # A plan made before a planner setting existed was made as its default does (planner.rim: false).
+        used = flatten({"planner": {**asdict(PlannerConfig()), **planner}})
         return bool(own) and all(setting_text(used.get(k)) == setting_text(v) for k, v in own.items())
 
     def _plan_contact(self) -> str | None:
@@ -327,6 +332,8 @@ def find_runs(paths: list[str | Path], by_plan: bool = False) -> list[Run]:
     runs = sorted(found.values(), key=lambda r: natural_key(str(r.path)))
     for run in runs:
         run.by_plan = by_plan
+        if by_plan and run.command == "train" and not run.is_her and not (run.path / "plan.npz").is_file():
+            run.problems.append("missing plan.npz (--by-plan groups LeaPER runs by it)")
     label_variants(runs)
     return runs
 

@@ -8,7 +8,7 @@ evaluated from S on a separate env and a metrics row is emitted to the callbacks
 
 Every finished training episode that started from a plan state is reported to the reset
 distribution (`ResetDistribution.record`): the plan-state curriculum's success estimates learn
-from it, and each metrics row gets `plan_frontier` (curriculum.py).
+from it, and each metrics row gets `plan_frontier` and `plan_learned` (curriculum.py).
 
 Callbacks (all optional methods): `on_eval(episodes, policy) -> dict | None` (extra columns for
 the row, e.g. the CartPole study's KL), `on_metrics(row)`, `on_eval_rollouts(episodes, result)`,

@@ -70,10 +70,9 @@ def plan_scene(
     search-tree edges in the stats (for plan.rrd).
     """
     cfg = planner_cfg.validate()
-    start_problem = PushingModel.of(scene, cfg).problem(list(scene.x_I.reshape(-1)))
+    start_problem = PushingModel.start_problem(scene, cfg)
     if start_problem is not None:
-        raise PlanningFailed(f"the start configuration x_I of {scene.name} is invalid for the planner: {start_problem} "
-                             f"(planner.clearance={cfg.clearance:g} m); move the bodies in the scene file or lower planner.clearance")
+        raise PlanningFailed(start_problem)
     t0 = time.perf_counter()
     # planner.attempts: RRT's first solution is one random path, and its length varies a lot with the
     # seed (Env 2, seeds 0-2: 237, 53, 104 steps); with attempts > 1 the plan planner.select prefers

@@ -142,6 +142,17 @@ class PushingModel:
         """The model a `PlannerConfig` plans with."""
         return cls(scene, cfg.contact, cfg.substeps, cfg.clearance, cfg.rim)
 
+    @classmethod
+    def start_problem(cls, scene: Scene, cfg) -> str | None:
+        """Why the planner (`PlannerConfig` cfg) cannot start from the scene's x_I, with the fix; None if it can."""
+        problem = cls.of(scene, cfg).problem(list(scene.x_I.reshape(-1)))
+        if problem is None:
+            return None
+        rim = ", planner.rim=true" if cfg.rim else ""
+        fix = "lower planner.clearance" + (" or set planner.rim=false" if cfg.rim else "")
+        return (f"the start configuration x_I of {scene.name} is invalid for the planner: {problem} "
+                f"(planner.clearance={cfg.clearance:g} m{rim}); move the bodies in the scene file or {fix}")
+
     # --- geometry ----------------------------------------------------------------------------
     def _penetrates(self, a: pymunk.Shape, b: pymunk.Shape) -> bool:
         return penetration_depth(a, b) > PLAN_PENETRATION_TOL
