@@ -1,0 +1,8 @@
+- env=env3
+- planner.rim=true
+- planner.attempts=8
+- planner.select=progress
+- seed=2
+- train.torch_threads=1
+- env.physics.threads=1
+- progress=false
