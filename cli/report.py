@@ -5,8 +5,7 @@ with the paper's figures (PNG and SVG) and tables. Examples:
   leaper report outputs/multirun/train/2026-12-12/10-00-00
   leaper report outputs/multirun --out results/report
   leaper report benchmarks/results/env1_s0 --into README.md   # also rewrite README's headline block
-  leaper report benchmarks/results/env3_s0/leaper benchmarks/results/env3_s1/leaper benchmarks/results/env3_plan_swap_329407e \
-    --by-plan   # one curve per plan, both learner seeds in each
+  leaper report benchmarks/results/env3_s*/leaper benchmarks/results/env3_plan_swap_329407e --by-plan   # a curve per plan
 """
 
 from __future__ import annotations
