@@ -1,0 +1,6 @@
+- env=env1
+- reset=her
+- seed=4
+- train.torch_threads=1
+- env.physics.threads=1
+- progress=false

@@ -1,0 +1,5 @@
+- env=env1
+- seed=4
+- train.torch_threads=1
+- env.physics.threads=1
+- progress=false
