@@ -15,7 +15,6 @@ Runs that did not complete, or lack an artifact their command always writes, are
 from __future__ import annotations
 
 import csv
-import hashlib
 import json
 import re
 from collections import defaultdict
@@ -23,7 +22,6 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 import yaml
 
 from leaper.config import flatten
@@ -145,13 +143,15 @@ class Run:
         return [dict(row) for row in self._metrics]
 
     def _plan_learned(self) -> dict[float, float]:
-        """Per evaluation, the plan states whose estimate in plan_states.csv is >= 0.5 (`curriculum.learned`)."""
+        """Per evaluation, the plan states whose estimate in plan_states.csv is >= LEARNED (`curriculum.learned`)."""
+        from leaper.learning.curriculum import LEARNED
+
         if not (self.path / "plan_states.csv").is_file():
             return {}
         learned: dict[float, float] = defaultdict(float)
         with open(self.path / "plan_states.csv", newline="") as f:
             for row in csv.DictReader(f):
-                learned[_num(row["episodes"])] += _num(row["success_estimate"]) >= 0.5
+                learned[_num(row["episodes"])] += _num(row["success_estimate"]) >= LEARNED
         return learned
 
     @property
@@ -236,7 +236,7 @@ class Run:
 
     def _plan_content_label(self) -> str:
         """`<steps> steps #<digest>` of the plan.npz the run keeps: runs that trained from one plan share it, whether
-        they planned it or were given it (the digest is of the arrays: a copy saved again is the same plan)."""
+        they planned it or were given it (`Plan.content_hash`: a copy saved again is the same plan)."""
         from leaper.errors import ArtifactError
         from leaper.planning.plan import Plan
 
@@ -244,8 +244,7 @@ class Run:
             plan = Plan.load(self.path / "plan.npz")
         except ArtifactError:
             return "no plan.npz"
-        digest = hashlib.sha256(b"".join(np.ascontiguousarray(a).tobytes() for a in (plan.states, plan.controls, plan.durations)))
-        return f"{len(plan)} steps #{digest.hexdigest()[:8]}"
+        return f"{len(plan)} steps #{plan.content_hash()[:8]}"
 
     def _plan_is_own(self, meta: dict[str, Any]) -> bool:
         """Whether a given plan (its plan.json `meta`) is the one this run would have planned without it: planned

@@ -30,6 +30,7 @@ from leaper.errors import ConfigError
 
 PLAN_SAMPLING = ("uniform", "frontier")
 PRIOR = 0.5  # pseudo-successes and pseudo-failures of every state's estimate
+LEARNED = 0.5  # an estimate at or above this counts a state as learned (the frontier and the learned count)
 
 
 class PlanStateSampler:
@@ -72,12 +73,12 @@ class PlanStateSampler:
         w = p * (1.0 - p)
         return (1.0 - self.floor) * w / w.sum() + self.floor / k
 
-    def frontier(self, threshold: float = 0.5) -> int:
+    def frontier(self, threshold: float = LEARNED) -> int:
         """Earliest plan state from which every later state's estimate is >= threshold (len if none)."""
         below = np.flatnonzero(self.estimates() < threshold)
         return int(below[-1]) + 1 if len(below) else 0
 
-    def learned(self, threshold: float = 0.5) -> int:
+    def learned(self, threshold: float = LEARNED) -> int:
         """How many plan states have an estimate >= threshold, wherever they lie on the plan."""
         return int((self.estimates() >= threshold).sum())
 

@@ -134,7 +134,7 @@ def plan_scene(
         control_dt=scene.control_dt,
         steps=len(plan),
         planner=asdict(cfg),
-        content_hash=content_hash(plan),
+        content_hash=plan.content_hash(),
     )
     return plan, stats
 
@@ -170,13 +170,6 @@ def _check(scene: Scene, flat_states: np.ndarray, invalid: list[int], problems: 
         problems.append(f"the replay ends {scene.goal_distance(states[-1]):.3f} m from the goal")
     if problems:  # a planner bug, not a user error: keep the traceback
         raise RuntimeError("PC-RRT produced a plan that does not check out: " + "; ".join(problems))
-
-
-def content_hash(plan: Plan) -> str:
-    h = hashlib.sha256()
-    for a in (plan.states, plan.controls, plan.durations):
-        h.update(np.ascontiguousarray(a, dtype=np.float64).tobytes())
-    return h.hexdigest()[:16]
 
 
 # --- the search's own process (leaper/planning/worker.py says why) ---------------------------

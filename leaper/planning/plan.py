@@ -14,6 +14,7 @@ target_path_m and hand_path_m, propagations, ...). Both are written to temporary
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import zipfile
@@ -46,6 +47,13 @@ class Plan:
 
     def __len__(self) -> int:
         return len(self.controls)
+
+    def content_hash(self) -> str:
+        """A digest of the arrays (states, controls, durations): one plan, however often it is saved or copied."""
+        h = hashlib.sha256()
+        for a in (self.states, self.controls, self.durations):
+            h.update(np.ascontiguousarray(a, dtype=np.float64).tobytes())
+        return h.hexdigest()[:16]
 
     def path_length(self, body: int) -> float:
         """Metres body `body` (0 hand, 1 target, 2-3 cubes) travels along the plan's states: with the steps, how
