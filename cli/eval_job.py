@@ -23,8 +23,9 @@ if TYPE_CHECKING:
 def check_inputs(cfg: "EvalCommand") -> None:
     """Input errors of `leaper eval`, raised before any run folder exists (leaper/cli/eval.py calls it per job)."""
     name = cfg.controller.name
-    if cfg.eval.start == "plan" and name != "policy":
-        raise ConfigError(f"eval.start=plan is for controller=policy ({name} follows its plan from its first state); use eval.start=S")
+    if cfg.eval.start == "plan" and name == "ilqr":
+        raise ConfigError("eval.start=plan is for controller=policy or open_loop (ilqr solves around its plan from the plan's "
+                          "first state); use eval.start=S")
     if name == "policy":
         if cfg.checkpoint is None:
             raise ConfigError("controller=policy needs checkpoint=<run folder of leaper train or a checkpoint file>")

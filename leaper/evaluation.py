@@ -86,7 +86,8 @@ def evaluate(env, controller, episodes: int, seed: int, action_delay: int = 0, s
     a stale-action robustness test beyond the paper. The env's own settings decide randomised
     physics and observation noise. `starts` [n, 4, 3] replaces S: episode i starts at rest in
     starts[i mod n] (eval.start=plan: the plan's states, as training resets use them), recorded as
-    its `start_index` (start_ids[i mod n] when given: the states' indices in the plan). `first_episode`:
+    its `start_index` (start_ids[i mod n] when given: the states' indices in the plan) and passed to
+    `controller.reset` (the open-loop plan then executes the plan's rest from there). `first_episode`:
     run episodes first_episode .. first_episode + episodes - 1 (a shard; ids and draws as in the whole run).
     `on_batch(done, successes)` is called after each batch (progress of a slow controller).
     """
@@ -107,7 +108,8 @@ def evaluate(env, controller, episodes: int, seed: int, action_delay: int = 0, s
             mask[j] = True
             env.reset(states=start, mask=mask)
             first_states.append(start[0])
-        controller.reset(env, np.array([ep < end for ep in ids]))  # the padding's episodes do not count
+        start_index = None if starts is None else np.array([_start_index(ep, starts, start_ids) for ep in ids])
+        controller.reset(env, np.array([ep < end for ep in ids]), start_index)  # the padding's episodes do not count
         obs = env.observe()
         traj = [env.get_states()]
         queue = [np.zeros((B, env.action_dim))] * action_delay

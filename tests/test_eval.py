@@ -17,7 +17,7 @@ from leaper.stats import wilson_interval
 class StandStill:
     name = "stand_still"
 
-    def reset(self, env, mask=None):
+    def reset(self, env, mask=None, start_index=None):
         pass
 
     def act(self, obs, t):
@@ -51,7 +51,7 @@ class Recorder(StandStill):
     def __init__(self):
         self.masks = []
 
-    def reset(self, env, mask=None):
+    def reset(self, env, mask=None, start_index=None):
         self.masks.append(None if mask is None else mask.tolist())
 
 
@@ -122,7 +122,7 @@ def test_leaper_eval_writes_eval_json_rrd_and_mcap(plan_file, tmp_path):
     (["controller=open_loop", "plan=/nonexistent/plan.npz"], "no plan"),
     (["eval.start=middle"], "eval.start=middle: unknown"),
     (["eval.first_episode=-1"], "eval.first_episode=-1: must be >= 0"),
-    (["controller=ilqr", "eval.start=plan"], "eval.start=plan is for controller=policy"),
+    (["controller=ilqr", "eval.start=plan"], "eval.start=plan is for controller=policy or open_loop"),
     (["controller=policy", "checkpoint=RUN_WITHOUT_PLAN", "eval.start=plan"], "has no plan.npz"),
     (["controller=policy", "checkpoint=RUN_WITHOUT_PLAN", "eval.start=plan", "plan=/nonexistent/plan.npz"], "no plan"),
 ])
@@ -158,3 +158,26 @@ def test_episodes_can_start_from_plan_states(scene1):
                                   {"start_index": 5, "episodes": 2, "successes": 0, "success_rate": 0.0},
                                   {"start_index": 9, "episodes": 2, "successes": 2, "success_rate": 1.0}]
     assert r.settings["start"] == "plan" and r.to_json()["by_start_index"] == r.by_start_index()
+
+
+def test_open_loop_from_a_plan_state_executes_the_plan_from_there(scene1):
+    """eval.start=plan with the open-loop plan: an episode started in plan state k tracks the plan's rest from knot k."""
+    from leaper.control.controllers import knot_steps, plan_horizon
+
+    plan = scripted_push_plan(scene1)
+    k = len(plan) // 2
+    env = RearrangementEnv(scene1, num_envs=2, randomise=False, threads=1)
+    env.horizon = plan_horizon(scene1, plan)
+    r = evaluate(env, OpenLoopController(scene1, plan, horizon=env.horizon), episodes=2, seed=0,
+                 starts=plan.states[[0, k]], start_ids=[0, k])
+    env.close()
+    assert [e.start_index for e in r.per_episode] == [0, k] and r.successes == 2
+    # j steps into the episode started at knot k the hand is where the plan's hand is j steps after knot k,
+    # as it is in the episode started at the plan's start once that one reaches knot k
+    steps = knot_steps(plan, scene1.control_dt)
+    for i in range(k, len(plan) + 1):
+        j = steps[i] - steps[k]
+        np.testing.assert_allclose(r.states[1, j, 0, :2], plan.states[i, 0, :2], atol=0.01)
+        np.testing.assert_allclose(r.states[1, j, 0, :2], r.states[0, steps[i], 0, :2], atol=0.01)
+    # the tail ends sooner: from knot k the plan's last hand pose is reached steps[k] steps earlier
+    np.testing.assert_allclose(r.states[1, steps[-1] - steps[k], 0, :2], plan.states[-1, 0, :2], atol=0.01)

@@ -1,13 +1,17 @@
 """The one controller interface that evaluation calls, and its three implementations.
 
-    controller.reset(env, mask)        # new episodes start in the envs selected by mask (all when None); the
+    controller.reset(env, mask, start_index)
+                                       # new episodes start in the envs selected by mask (all when None); the
                                        # others hold none that counts (evaluation's last, partial batch pads
-                                       # with them), so a controller may skip its work there
+                                       # with them), so a controller may skip its work there. start_index [B]:
+                                       # the plan state each env's episode starts in (eval.start=plan), else None
     actions = controller.act(obs, t)   # obs = env.observe()-style dict, t = control step of the episode
 
 - `PolicyController`: a learned LeaPER/HER policy (`leaper.learning.policy.load_policy`).
 - `OpenLoopController`: the paper's "Open-Loop": the plan executed in MuJoCo by a velocity
   controller that tracks the plan's hand states (closed-loop on the hand, open-loop on the objects).
+  An episode started in plan state k (eval.start=plan) executes the plan's rest from knot k: which
+  segments of a plan MuJoCo can execute, beside the policy's success from the same states.
 - `ILQRController`: iLQR around the planned trajectory, initialised with the plan's controls, then
   applied with its time-varying feedback gains u_t = U_t + K_t (x_t - X_t); optionally re-solved on
   a receding horizon from each episode's current MuJoCo state (`controller.replan_every`).
@@ -41,7 +45,7 @@ from leaper.scene import BODIES, HAND, Scene, wrap_angle
 class Controller(Protocol):
     name: str
 
-    def reset(self, env, mask: np.ndarray | None = None) -> None: ...
+    def reset(self, env, mask: np.ndarray | None = None, start_index: np.ndarray | None = None) -> None: ...
 
     def act(self, obs: dict[str, np.ndarray], t: int) -> np.ndarray: ...
 
@@ -59,6 +63,11 @@ def unwrap_yaw(states: np.ndarray) -> np.ndarray:
     return out
 
 
+def knot_steps(plan: Plan, dt: float) -> np.ndarray:
+    """The control step [len(plan) + 1] at which the plan reaches each of its states: a control held k*dt is k steps."""
+    return np.concatenate([[0], np.cumsum(np.maximum(1, np.rint(plan.durations / dt).astype(int)))])
+
+
 def plan_reference(plan: Plan, dt: float, horizon: int) -> tuple[np.ndarray, np.ndarray]:
     """The plan per control step: states [horizon+1, 4, 3] and controls [horizon, 3].
 
@@ -68,7 +77,7 @@ def plan_reference(plan: Plan, dt: float, horizon: int) -> tuple[np.ndarray, np.
     Yaws are unwrapped along the plan (continuous, possibly beyond +-pi): the hand's yaw is an
     unwrapped hinge in MuJoCo, so a wrapped reference would ask it for a 2 pi turn in one step.
     """
-    steps = np.maximum(1, np.rint(plan.durations / dt).astype(int))
+    steps = np.diff(knot_steps(plan, dt))
     knots = unwrap_yaw(plan.states)
     states, controls = [knots[0]], []
     for k, n in enumerate(steps):
@@ -94,7 +103,7 @@ class PolicyController:
             raise LeaperError(f"controller=policy needs the learner (leaper.learning.policy): {exc}") from None
         self.policy = load_policy(checkpoint)
 
-    def reset(self, env, mask=None) -> None:
+    def reset(self, env, mask=None, start_index=None) -> None:
         pass  # the policy is a function of (observation, goal): nothing to restart
 
     def act(self, obs, t):
@@ -105,7 +114,8 @@ class OpenLoopController:
     """Velocity control of the hand along the plan: u = u_plan + gain * (hand_plan - hand) / dt.
 
     gain = 1 is dead-beat (reach the planned pose in one step); the default 0.5 was chosen for
-    hand tracking in nominal physics, not for task success.
+    hand tracking in nominal physics, not for task success. An episode reset with start_index k
+    follows the reference from the control step at which the plan reaches knot k (the plan's rest).
     """
 
     name = "open_loop"
@@ -114,13 +124,16 @@ class OpenLoopController:
         self.scene = scene
         self.gain = float(gain)
         self.ref_states, self.ref_controls = plan_reference(plan, scene.control_dt, horizon or scene.horizon)
+        self.knot_steps = knot_steps(plan, scene.control_dt)
         self.limits = scene.action_limits
+        self.offset = np.zeros(1, dtype=int)
 
-    def reset(self, env, mask=None) -> None:
-        pass  # time-indexed: the episode's step t selects the reference
+    def reset(self, env, mask=None, start_index=None) -> None:
+        # time-indexed: step t of an episode started at knot k reads the reference at knot k's step + t
+        self.offset = np.zeros(env.num_envs, dtype=int) if start_index is None else self.knot_steps[np.asarray(start_index)]
 
     def act(self, obs, t):
-        t = min(int(t), len(self.ref_controls) - 1)
+        t = np.minimum(int(t) + self.offset, len(self.ref_controls) - 1)
         hand = observed_states(obs["observation"])[:, HAND]
         err = self.ref_states[t, HAND] - hand
         err[:, 2] = wrap_angle(err[:, 2])
@@ -189,7 +202,9 @@ class ILQRController:
         self.act_seconds = 0.0
         self.episodes = 0
 
-    def reset(self, env, mask=None) -> None:
+    def reset(self, env, mask=None, start_index=None) -> None:
+        if start_index is not None:  # check_inputs refuses eval.start=plan for ilqr: its solves start at the plan's start
+            raise LeaperError("the iLQR controller follows its plan from the plan's first state; use eval.start=S")
         self.env = env
         self.windows = [None] * env.num_envs
         self.active = np.ones(env.num_envs, dtype=bool) if mask is None else np.asarray(mask, dtype=bool).copy()
@@ -291,8 +306,7 @@ def plan_horizon(scene: Scene, plan: Plan) -> int:
     PC-RRT plans can be longer than the learner's 50-step episodes; cutting them short would fail
     the plan-following baselines by construction, so they get the time their plan needs.
     """
-    steps = int(np.maximum(1, np.rint(plan.durations / scene.control_dt)).sum())
-    return max(scene.horizon, steps)
+    return max(scene.horizon, int(knot_steps(plan, scene.control_dt)[-1]))
 
 
 def make_controller(cfg: ControllerConfig, scene: Scene, plan: Plan | None = None, checkpoint: str | None = None,
