@@ -111,7 +111,8 @@ class EvalConfig:
     action_delay: int = 0  # apply each action this many control steps late (robustness beyond the paper)
     record_episodes: int = 100  # at most this many episodes go into eval.rrd and rollouts.mcap
     # S: episodes start from the task's start distribution (the paper's test). plan: episode i starts at rest in plan
-    # state i mod n (controller=policy; the train run's plan.npz or plan=), and eval.json gets by_start_index.
+    # state i mod n (the train run's plan.npz or plan=), and eval.json gets by_start_index; controller=policy or
+    # open_loop (which then executes the plan's rest from that state).
     start: str = "S"
 
     def validate(self) -> "EvalConfig":
