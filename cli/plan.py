@@ -27,8 +27,10 @@ def work(cfg: PlanCommand, run_dir):
     if cfg.planner.attempts > 1:
         steps = ", ".join("unsolved" if n is None else str(n) for n in stats.attempt_steps)
         ahead = ", ".join("unsolved" if n is None else str(n) for n in stats.attempt_progress_steps)
-        print(f"plan: {cfg.planner.attempts} attempts, steps {steps}; steps to {cfg.planner.progress_fraction:g} of the way {ahead}: "
-              f"kept search seed {stats.search_seed} (planner.select={cfg.planner.select})")
+        executable = ", ".join("unsolved" if f is None else f"{f:.2f}" for f in stats.attempt_executable)
+        executable = f"; executable from {executable} of their states" if executable else ""
+        print(f"plan: {cfg.planner.attempts} attempts, steps {steps}; steps to {cfg.planner.progress_fraction:g} of the way {ahead}"
+              f"{executable}: kept search seed {stats.search_seed} (planner.select={cfg.planner.select})")
     print(
         f"plan: solved {scene.name} ({cfg.planner.contact}, {cfg.planner.algorithm}) in {stats.planning_time_s:.2f} s, "
         f"{len(plan)} steps, goal distance {plan.meta['goal_distance_m']:.3f} m -> {run_dir}/plan.npz"

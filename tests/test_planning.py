@@ -154,3 +154,9 @@ def test_the_cache_key_is_the_scene_as_the_planner_sees_it_and_the_planner_confi
     assert cache_key(load_scene("env1", ["env.goal.position=[0.5,0.55]"]), cfg, 0) != base
     assert cache_key(load_scene("env1"), replace(cfg, clearance=0.0), 0) != base
     assert cache_key(load_scene("env1"), cfg, 1) != base
+    assert cache_key(load_scene("env1", ["env.physics.timestep=0.001"]), cfg, 0) == base
+    # planner.select=executable chooses among the attempts by running them in MuJoCo: its model settings count there
+    executable = replace(cfg, select="executable")
+    base = cache_key(load_scene("env1"), executable, 0)
+    assert cache_key(load_scene("env1", ["env.physics.threads=1", "env.randomisation.enabled=false"]), executable, 0) == base
+    assert cache_key(load_scene("env1", ["env.physics.timestep=0.001"]), executable, 0) != base

@@ -17,7 +17,7 @@ from leaper.planning.pcrrt import Progress, config_digest, plan_scene
 from leaper.planning.plan import Plan
 from leaper.scene import Scene
 
-_PLANNER_SOURCES = ("geometry.py", "physics.py", "search.py", "pcrrt.py", "rollout.py", "shortcut.py", "progress.py")
+_PLANNER_SOURCES = ("geometry.py", "physics.py", "search.py", "pcrrt.py", "rollout.py", "shortcut.py", "progress.py", "executable.py")
 
 
 def planner_code_version() -> str:

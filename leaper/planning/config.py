@@ -8,7 +8,7 @@ from leaper.errors import ConfigError
 
 CONTACT_MODELS = ("quasistatic", "weld", "dynamic")
 ALGORITHMS = ("rrt", "kpiece", "est", "syclop_rrt", "syclop_est")
-SELECTIONS = ("steps", "progress")
+SELECTIONS = ("steps", "progress", "executable")
 
 
 @dataclass
@@ -44,7 +44,9 @@ class PlannerConfig:
     progress_period: float = 1.0  # seconds between progress lines (elapsed, tree size, best goal distance)
     attempts: int = 1  # independent searches (seeds derived from seed); `select` says which solved plan is kept
     # Which of the attempts' solved plans is kept: steps (the fewest steps) | progress (the fewest steps until the target
-    # is progress_fraction of its geodesic distance nearer the goal, around the walls: leaper/planning/progress.py).
+    # is progress_fraction of its geodesic distance nearer the goal, around the walls: leaper/planning/progress.py) |
+    # executable (the largest fraction of its states from which the open-loop plan's rest reaches the goal in the
+    # scene's nominal MuJoCo model: leaper/planning/executable.py).
     select: str = "steps"
     progress_fraction: float = 0.25
 

@@ -52,6 +52,7 @@ class PlannerStats:
     search_seed: int = 0  # the seed of the search whose plan was kept (= seed when planner.attempts = 1)
     attempt_steps: list = field(default_factory=list)  # steps of each attempt's plan, None if unsolved
     attempt_progress_steps: list = field(default_factory=list)  # leaper.planning.progress.progress_steps of each, None if unsolved
+    attempt_executable: list = field(default_factory=list)  # planner.select=executable: executable_fraction of each, None if unsolved
 
 
 def attempt_seeds(seed: int, attempts: int) -> list[int]:
@@ -82,7 +83,13 @@ def plan_scene(
     attempt_steps = [len(p) if p is not None else None for p in plans]
     geodesic = GeodesicField.of(scene)
     attempt_progress = [progress_steps(geodesic, p.states, cfg.progress_fraction) if p is not None else None for p in plans]
-    rank = {"steps": attempt_steps, "progress": attempt_progress}[cfg.select]
+    attempt_executable: list = []
+    if cfg.select == "executable":  # MuJoCo episodes: only when asked for
+        from leaper.planning.executable import executable_fraction
+
+        attempt_executable = [executable_fraction(scene, p) if p is not None else None for p in plans]
+    rank = {"steps": attempt_steps, "progress": attempt_progress,
+            "executable": [-f if f is not None else None for f in attempt_executable]}[cfg.select]
     solved = [k for k, n in enumerate(attempt_steps) if n is not None]  # min() keeps the first of equals
     chosen = (min(solved, key=lambda k: (rank[k], attempt_steps[k])) if solved
               else min(range(len(results)), key=lambda k: results[k][1].best_goal_distance_m))
@@ -103,6 +110,7 @@ def plan_scene(
         search_seed=int(search_seed),
         attempt_steps=attempt_steps,
         attempt_progress_steps=attempt_progress,
+        attempt_executable=attempt_executable,
     )
     if not result.solved:
         tries = f"{cfg.attempts} searches of " if cfg.attempts > 1 else ""
@@ -129,6 +137,7 @@ def plan_scene(
         attempt_steps=stats.attempt_steps,
         progress_steps=attempt_progress[chosen],
         attempt_progress_steps=stats.attempt_progress_steps,
+        **({"executable_fraction": attempt_executable[chosen], "attempt_executable": attempt_executable} if attempt_executable else {}),
         algorithm=cfg.algorithm,
         substeps=cfg.substeps,
         control_dt=scene.control_dt,
@@ -211,9 +220,13 @@ def config_digest(scene: Scene, cfg: PlannerConfig, seed: int, code_version: str
     seed, planner code.
 
     The time limit and the progress period are left out: a search stops at its first solution,
-    so they decide only whether one is found, not which. So are the env's simulator settings.
+    so they decide only whether one is found, not which. So are the env's simulator settings, but for
+    the MuJoCo model's (not its thread count) under planner.select=executable, whose choice runs in it.
     """
     planner = {k: v for k, v in asdict(cfg).items() if k not in ("time_limit", "progress_period")}
-    seen = {k: v for k, v in asdict(scene.config).items() if k not in SIMULATOR_KEYS}
+    skip = set(SIMULATOR_KEYS) - ({"physics"} if cfg.select == "executable" else set())
+    seen = {k: v for k, v in asdict(scene.config).items() if k not in skip}
+    if "physics" in seen:
+        seen["physics"] = {k: v for k, v in seen["physics"].items() if k != "threads"}
     blob = json.dumps({"scene": seen, "planner": planner, "seed": int(seed), "code": code_version}, sort_keys=True)
     return hashlib.sha256(blob.encode()).hexdigest()[:16]
