@@ -1,0 +1,6 @@
+- env=env3
+- planner.attempts=8
+- planner.select=executable
+- seed=1
+- env.physics.threads=1
+- progress=false
