@@ -1,0 +1,7 @@
+- env=env3
+- planner.attempts=8
+- planner.select=executable
+- seed=2
+- train.torch_threads=1
+- env.physics.threads=1
+- progress=false
