@@ -10,7 +10,8 @@ episodes as `leaper eval controller=open_loop eval.start=plan eval.randomise=fal
 before (docs/results.md), the plan learned best from S (0.81) was also the one executable from the most states (0.70;
 the others 0.08-0.30). `planner.select=executable` keeps the solved attempt with the largest fraction (fewest steps
 among equals). Tested forward on Env 3 seed 2 (8 attempts) it kept a 138-step plan executable from 0.60 of its states,
-which QS LeaPER learned to only 0.07 from S (the 0.81 plan, given to the same learner seed: 0.68), so it is an option. It uses only the nominal model the learner trains in, never the randomised physics of an episode.
+which QS LeaPER learned to only 0.07 from S (the 0.81 plan, given to the same learner seed: 0.68), so it is an option.
+It uses only the nominal model the learner trains in, never the randomised physics of an episode.
 Cost: an Env 3 attempt of 100-300 steps takes 0.1-1 CPU-min (at most 100 of its states are tried).
 """
 
