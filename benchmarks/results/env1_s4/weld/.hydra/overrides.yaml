@@ -1,0 +1,6 @@
+- env=env1
+- planner.contact=weld
+- seed=4
+- train.torch_threads=1
+- env.physics.threads=1
+- progress=false

@@ -1,0 +1,1 @@
+- train.resume=true
