@@ -1,0 +1,2 @@
+- train.resume=true
+- train.episodes=8000
