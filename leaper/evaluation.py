@@ -129,7 +129,7 @@ def evaluate(env, controller, episodes: int, seed: int, action_delay: int = 0, s
             results.append(EpisodeResult(
                 episode=ep, success=bool(step.success[j]), final_distance=float(final[j]),
                 min_distance=float(min_dist[j]), fault=bool(step.fault[j]), start=first_states[j].tolist(),
-                physics=env.physics[j], start_index=_start_index(ep, starts, start_ids), final=traj[j, -1].tolist(),
+                physics=env.physics[j], start_index=None if start_index is None else int(start_index[j]), final=traj[j, -1].tolist(),
             ))
         if on_batch is not None:
             on_batch(len(results), sum(r.success for r in results))
