@@ -165,3 +165,52 @@ def test_the_gradient_check_matches_central_differences_on_a_smooth_system():
     for t in (0, 7, 15, T - 1):
         fd = mod.cost_differences(dyn, cost, x0, U, t, 0, 1e-6, np.array([1.0]))
         assert abs(fd - g[t, 0]) <= 1e-4 * max(1.0, abs(g[t, 0])), (t, fd, g[t, 0])
+
+
+def _episode(ep, success, final, closest, target=(0.5, 0.5), wall=1.0):
+    return {"episode": ep, "success": success, "final_distance": final, "min_distance": closest,
+            "start": [[0.5, 0.08, 0.0], [0.5, 0.2, 0.1 * ep], [0.3, 0.28, 0.3], [0.74, 0.6, -0.2]],
+            "physics": {"mass": [0.5, 0.5, 0.5], "friction": [0.5, 0.5, wall, 0.5, 0.5, 0.5, 0.5]},
+            "final": [[0.5, 0.1, 0.0], [*target, 0.0], [0.3, 0.28, 0.3], [0.74, 0.6, -0.2]]}
+
+
+def _eval(path, episodes, seed=1000):
+    path.write_text(json.dumps({"env": "env3", "controller": "policy", "episodes": len(episodes), "seed": seed,
+                                "success_rate": sum(e["success"] for e in episodes) / len(episodes), "per_episode": episodes,
+                                "settings": {"start": "S", "randomise": True, "obs_noise": False, "goal_radius": 0.05}}))
+    return path
+
+
+def test_failure_modes_tell_a_pass_through_a_near_miss_and_a_stall_apart(tmp_path):
+    mod = _summary_module("failure_modes")
+    f = _eval(tmp_path / "eval.json", [
+        _episode(0, True, 0.01, 0.01),
+        _episode(1, False, 0.08, 0.02),              # was in the disc, ended outside: left it
+        _episode(2, False, 0.06, 0.055),             # never in, ends 1 cm outside: near miss
+        _episode(3, False, 0.33, 0.31, (0.5, 0.33)),  # never within 0.2 m: stalled far (Env 3: below the wall)
+        _episode(4, False, 0.15, 0.12, (0.99, 0.5)),  # the rest, ending against the rim (x = 0.99 of a 1 m table)
+    ])
+    out = mod.failure_modes(f)
+    assert out["modes"] == {"success": 1, "left_the_disc": 1, "near_miss": 1, "stalled_far": 1, "other": 1}
+    assert out["failures_at_table_edge"] == 1
+
+
+def test_failure_association_counts_each_shared_draw_once(tmp_path):
+    mod = _summary_module("failure_modes")
+    # Two evaluations of one seed share their 20 draws; the draws with a high wall friction stall in both.
+    def episodes():
+        return [_episode(k, k < 10, 0.01 if k < 10 else 0.33, 0.01 if k < 10 else 0.31, wall=0.5 + 0.1 * k) for k in range(20)]
+    a, b = _eval(tmp_path / "a.json", episodes()), _eval(tmp_path / "b.json", episodes())
+    out = mod.associate([a, b], "stalled_far")
+    assert out["draws"] == 20 and out["episodes"] == 40 and out["draws_ever_in_mode"] == 10
+    top = out["features"][0]
+    assert top["feature"] in ("friction.wall0", "start.target.yaw") and top["rho"] > 0.8 and top["p_bh"] < 0.01
+    assert {r["feature"] for r in out["features"]} == {"friction.wall0", "start.target.yaw"}  # the constant ones are left out
+
+
+def test_open_loop_quarters_count_as_the_results_tables():
+    quarters = _summary_module("open_loop_tails").quarters
+    # 106 states: quarters of 26, 27, 26, 27 states (state i in quarter ceil(4 (i + 1) / n) - 1)
+    values = [0] * 26 + [1] * 27 + [0] * 26 + [1] * 27
+    assert quarters(values) == [0.0, 1.0, 0.0, 1.0]
+    assert quarters([1, 0, 1, 0]) == [1.0, 0.0, 1.0, 0.0]
