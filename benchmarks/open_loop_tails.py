@@ -64,6 +64,8 @@ def tails(run: Path) -> dict:
 
 
 def main(argv=None) -> None:
+    from leaper.cli.common import machine
+
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("runs", nargs="+", help="NAME=RUN_FOLDER")
     p.add_argument("--out", type=Path, required=True)
@@ -82,6 +84,7 @@ def main(argv=None) -> None:
     out = {
         "command": "python benchmarks/open_loop_tails.py " + " ".join(a.runs),
         "commit": a.commit,
+        "machine": machine(),
         "seed": 0,
         "note": "one open-loop episode per plan state, nominal physics, no observation noise: does the plan's rest from "
                 "that state reach the goal in MuJoCo; policy columns from each run's from_plan.json (2 episodes per state, "

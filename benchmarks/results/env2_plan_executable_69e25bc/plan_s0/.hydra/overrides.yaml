@@ -1,0 +1,6 @@
+- env=env2
+- planner.attempts=8
+- planner.select=executable
+- seed=0
+- env.physics.threads=1
+- progress=false
