@@ -181,3 +181,25 @@ def test_open_loop_from_a_plan_state_executes_the_plan_from_there(scene1):
         np.testing.assert_allclose(r.states[1, j, 0, :2], r.states[0, steps[i], 0, :2], atol=0.01)
     # the tail ends sooner: from knot k the plan's last hand pose is reached steps[k] steps earlier
     np.testing.assert_allclose(r.states[1, steps[-1] - steps[k], 0, :2], plan.states[-1, 0, :2], atol=0.01)
+
+
+def test_an_open_loop_tail_past_the_plans_end_holds_the_hand_even_when_the_plan_fills_the_horizon(scene1):
+    """A plan as long as the episode: from knot k the plan's rest ends steps[k] steps before the episode does, and for
+    those steps the hand is held at the plan's last pose (not driven on by the plan's last control)."""
+    from leaper.control.controllers import knot_steps
+
+    from leaper.planning.plan import Plan
+
+    full = scripted_push_plan(scene1)
+    m = int(np.flatnonzero(np.abs(full.controls[:, :2]).max(axis=1) > 0.05)[-1]) + 1  # cut off its held end: it ends moving
+    plan = Plan(states=full.states[: m + 1], controls=full.controls[:m], durations=full.durations[:m], meta=dict(full.meta))
+    steps = knot_steps(plan, scene1.control_dt)
+    k = len(plan) // 2
+    env = RearrangementEnv(scene1, num_envs=1, randomise=False, threads=1)
+    env.horizon = int(steps[-1])  # the horizon is the plan's length: no padding after it unless the controller adds some
+    r = evaluate(env, OpenLoopController(scene1, plan, horizon=env.horizon), episodes=1, seed=0,
+                 starts=plan.states[[k]], start_ids=[k])
+    env.close()
+    end = int(steps[-1] - steps[k])  # the step at which the plan's rest is over
+    for j in (end, env.horizon):
+        np.testing.assert_allclose(r.states[0, j, 0, :2], plan.states[-1, 0, :2], atol=0.01)

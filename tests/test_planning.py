@@ -160,3 +160,20 @@ def test_the_cache_key_is_the_scene_as_the_planner_sees_it_and_the_planner_confi
     base = cache_key(load_scene("env1"), executable, 0)
     assert cache_key(load_scene("env1", ["env.physics.threads=1", "env.randomisation.enabled=false"]), executable, 0) == base
     assert cache_key(load_scene("env1", ["env.physics.timestep=0.001"]), executable, 0) != base
+
+
+def test_under_select_executable_the_cache_key_follows_the_code_of_the_mujoco_episodes(monkeypatch):
+    """A fix to the open-loop controller changes which attempt select=executable keeps: those plans are planned
+    again, the others stay cached."""
+    from dataclasses import replace
+    from pathlib import Path
+
+    from leaper.planning import cache
+    from leaper.planning.config import PlannerConfig
+
+    steps, executable = PlannerConfig(), replace(PlannerConfig(), select="executable")
+    before = cache.planner_code_version(steps), cache.planner_code_version(executable)
+    read = Path.read_bytes
+    monkeypatch.setattr(Path, "read_bytes", lambda self: read(self) + (b"# edited" if self.name == "controllers.py" else b""))
+    after = cache.planner_code_version(steps), cache.planner_code_version(executable)
+    assert after[0] == before[0] and after[1] != before[1]

@@ -123,8 +123,12 @@ class OpenLoopController:
     def __init__(self, scene: Scene, plan: Plan, gain: float = 0.5, horizon: int | None = None):
         self.scene = scene
         self.gain = float(gain)
-        self.ref_states, self.ref_controls = plan_reference(plan, scene.control_dt, horizon or scene.horizon)
         self.knot_steps = knot_steps(plan, scene.control_dt)
+        # The reference runs a whole episode past the plan's end (its last state, zero control), so that an episode
+        # started at any knot and run `horizon` steps ends with the hand held at the plan's last state. Cut at the
+        # horizon instead, a plan at least as long as the horizon has no such padding, and a tail would repeat the
+        # plan's last control to the episode's end.
+        self.ref_states, self.ref_controls = plan_reference(plan, scene.control_dt, int(self.knot_steps[-1]) + (horizon or scene.horizon))
         self.limits = scene.action_limits
         self.offset = np.zeros(1, dtype=int)
 

@@ -18,19 +18,24 @@ from leaper.planning.plan import Plan
 from leaper.scene import Scene
 
 _PLANNER_SOURCES = ("geometry.py", "physics.py", "search.py", "pcrrt.py", "rollout.py", "shortcut.py", "progress.py", "executable.py")
+# planner.select=executable chooses among the attempts by episodes in MuJoCo (executable.py), so the code of those
+# episodes decides the plan too: the open-loop controller, the evaluation loop and the env.
+_EXECUTABLE_SOURCES = ("../control/controllers.py", "../evaluation.py", "../envs/rearrangement.py", "../envs/mjcf.py")
 
 
-def planner_code_version() -> str:
-    """Hash of the planner's source: a code change that could change plans invalidates the cache."""
+def planner_code_version(planner_cfg: PlannerConfig | None = None) -> str:
+    """Hash of the planner's source (and, under planner.select=executable, of the MuJoCo episodes' code): a code
+    change that could change plans invalidates the cache."""
     h = hashlib.sha256()
     here = Path(__file__).parent
-    for name in _PLANNER_SOURCES:
+    extra = _EXECUTABLE_SOURCES if planner_cfg is not None and planner_cfg.select == "executable" else ()
+    for name in (*_PLANNER_SOURCES, *extra):
         h.update((here / name).read_bytes())
     return h.hexdigest()[:12]
 
 
 def cache_key(scene: Scene, planner_cfg: PlannerConfig, seed: int) -> str:
-    return config_digest(scene, planner_cfg, seed, planner_code_version())
+    return config_digest(scene, planner_cfg, seed, planner_code_version(planner_cfg))
 
 
 def cache_folder(scene: Scene, planner_cfg: PlannerConfig, seed: int, cache_dir: str | Path) -> Path:
