@@ -21,7 +21,7 @@ import time
 from pathlib import Path
 
 import numpy as np
-from scipy.stats import spearmanr
+from scipy.stats import permutation_test, rankdata, spearmanr
 
 from leaper.config import scene_config
 from leaper.errors import ArtifactError
@@ -63,6 +63,22 @@ def tails(run: Path) -> dict:
     }
 
 
+def spearman(x: list[float], y: list[float], resamples: int = 100_000) -> dict:
+    """Spearman's rho with a permutation p-value (two-sided, over pairings): with ten plans and tied successes the
+    t approximation `spearmanr` reports is too small (nine plans: 0.046 against 0.057 by permutation)."""
+    ry = rankdata(y)
+
+    def rho(v, axis=-1):
+        rv = rankdata(v, axis=axis)
+        a, b = rv - rv.mean(axis=axis, keepdims=True), ry - ry.mean()
+        return (a * b).sum(axis=axis) / np.sqrt((a * a).sum(axis=axis) * (b * b).sum())
+
+    test = permutation_test((np.asarray(x, dtype=float),), rho, permutation_type="pairings", n_resamples=resamples,
+                            vectorized=True, random_state=0)
+    return {"rho": round(float(spearmanr(x, y).statistic), 3), "p_permutation": round(float(test.pvalue), 4),
+            "p_t_approximation": round(float(spearmanr(x, y).pvalue), 4), "resamples": resamples}
+
+
 def main(argv=None) -> None:
     from leaper.cli.common import machine
 
@@ -80,7 +96,7 @@ def main(argv=None) -> None:
         print(name, plans[name]["open_loop_fraction"], plans[name]["policy_success_from_S"], flush=True)
     frac = [r["open_loop_fraction"] for r in plans.values()]
     s_success = [r["policy_success_from_S"] for r in plans.values()]
-    rho = spearmanr(frac, s_success) if len(plans) > 2 else None
+    rho = spearman(frac, s_success) if len(plans) > 2 else None
     out = {
         "command": "python benchmarks/open_loop_tails.py " + " ".join(a.runs),
         "commit": a.commit,
@@ -89,7 +105,7 @@ def main(argv=None) -> None:
         "note": "one open-loop episode per plan state, nominal physics, no observation noise: does the plan's rest from "
                 "that state reach the goal in MuJoCo; policy columns from each run's from_plan.json (2 episodes per state, "
                 "randomised) and eval.json (100 from S)",
-        "spearman_fraction_vs_success_from_S": None if rho is None else {"rho": round(float(rho.statistic), 3), "p": round(float(rho.pvalue), 4)},
+        "spearman_fraction_vs_success_from_S": rho,
         "plans": plans,
     }
     a.out.write_text(json.dumps(out, indent=1) + "\n")

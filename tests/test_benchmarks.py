@@ -214,3 +214,12 @@ def test_open_loop_quarters_count_as_the_results_tables():
     values = [0] * 26 + [1] * 27 + [0] * 26 + [1] * 27
     assert quarters(values) == [0.0, 1.0, 0.0, 1.0]
     assert quarters([1, 0, 1, 0]) == [1.0, 0.0, 1.0, 0.0]
+
+
+def test_open_loop_spearman_takes_its_p_value_from_permutations():
+    spearman = _summary_module("open_loop_tails").spearman
+    out = spearman([0.1, 0.2, 0.3, 0.4, 0.5, 0.6], [0.0, 0.1, 0.2, 0.3, 0.4, 0.5])
+    # 6 plans: all 720 pairings are enumerated; only the identity and its reverse are as extreme
+    assert out["rho"] == 1.0 and abs(out["p_permutation"] - 2 / 720) < 1e-4
+    tied = spearman([0.7, 0.3, 0.25, 0.2, 0.15, 0.12, 0.09, 0.08, 0.08], [0.81, 0.5, 0.26, 0, 0, 0, 0.31, 0, 0])
+    assert tied["p_permutation"] > tied["p_t_approximation"]  # the nine Env 3 plans: 0.056 against 0.046
