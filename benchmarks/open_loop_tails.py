@@ -49,16 +49,24 @@ def _json(path: Path) -> dict:
 def tails(run: Path) -> dict:
     plan = Plan.load(run / "plan.npz")
     scene = Scene.from_config(scene_config(plan.meta["env"]))
+    ids = plan.reset_state_ids(scene)
+    try:  # the policy's results first: minutes of MuJoCo episodes follow
+        policy = {r["start_index"]: r["success_rate"] for r in _json(run / "from_plan.json")["by_start_index"]}
+        from_s = float(_json(run / "eval.json")["success_rate"])
+    except (KeyError, TypeError) as e:
+        raise ArtifactError(f"{run}: from_plan.json or eval.json lacks {e}; give leaper eval's eval.json files") from None
+    if missing := [i for i in ids if i not in policy]:
+        raise ArtifactError(f"{run}/from_plan.json has no episodes from plan states {missing[:5]}...: evaluate with "
+                            f"eval.start=plan and eval.episodes a multiple of the plan's {len(ids)} reset states")
+    if len(ids) < 4:
+        raise ArtifactError(f"{run}: a plan of {len(ids)} reset states has no four quarters")
     t0 = time.perf_counter()
     by_state = executable_states(scene, plan, max_states=len(plan.states))
-    ids = sorted(by_state)
-    policy = {r["start_index"]: r["success_rate"] for r in _json(run / "from_plan.json")["by_start_index"]}
     ok = [by_state[i] for i in ids]
     return {
         "plan": str(run / "plan.npz"), "steps": len(plan), "open_loop_successes": int(sum(ok)), "states": len(ids),
         "open_loop_fraction": round(float(np.mean(ok)), 3), "open_loop_quarters": quarters(ok),
-        "policy_from_plan_quarters": quarters([policy[i] for i in ids]),
-        "policy_success_from_S": _json(run / "eval.json")["success_rate"],
+        "policy_from_plan_quarters": quarters([policy[i] for i in ids]), "policy_success_from_S": from_s,
         "open_loop_by_state": "".join("1" if s else "0" for s in ok), "wall_s": round(time.perf_counter() - t0),
     }
 
@@ -87,14 +95,19 @@ def main(argv=None) -> None:
     p.add_argument("--out", type=Path, required=True)
     p.add_argument("--commit", default="", help="the commit the runs' code came from, recorded in the output")
     a = p.parse_args(argv)
-    plans = {}
+    runs: dict[str, Path] = {}
     for item in a.runs:
         name, _, folder = item.partition("=")
         if not folder:
             raise ArtifactError(f"{item!r}: give each run as NAME=FOLDER")
-        plans[name] = tails(Path(folder))
+        if name in runs:
+            raise ArtifactError(f"{name!r} is given twice: give each run a name of its own")
+        runs[name] = Path(folder)
+    plans = {}
+    for name, folder in runs.items():
+        plans[name] = tails(folder)
         print(name, plans[name]["open_loop_fraction"], plans[name]["policy_success_from_S"], flush=True)
-    frac = [r["open_loop_fraction"] for r in plans.values()]
+    frac = [r["open_loop_successes"] / r["states"] for r in plans.values()]  # unrounded: rounding could tie plans
     s_success = [r["policy_success_from_S"] for r in plans.values()]
     rho = spearman(frac, s_success) if len(plans) > 2 else None
     out = {

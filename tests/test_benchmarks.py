@@ -167,8 +167,8 @@ def test_the_gradient_check_matches_central_differences_on_a_smooth_system():
         assert abs(fd - g[t, 0]) <= 1e-4 * max(1.0, abs(g[t, 0])), (t, fd, g[t, 0])
 
 
-def _episode(ep, success, final, closest, target=(0.5, 0.5), wall=1.0):
-    return {"episode": ep, "success": success, "final_distance": final, "min_distance": closest,
+def _episode(ep, success, final, closest, target=(0.5, 0.5), wall=1.0, fault=False):
+    return {"episode": ep, "success": success, "fault": fault, "final_distance": final, "min_distance": closest,
             "start": [[0.5, 0.08, 0.0], [0.5, 0.2, 0.1 * ep], [0.3, 0.28, 0.3], [0.74, 0.6, -0.2]],
             "physics": {"mass": [0.5, 0.5, 0.5], "friction": [0.5, 0.5, wall, 0.5, 0.5, 0.5, 0.5]},
             "final": [[0.5, 0.1, 0.0], [*target, 0.0], [0.3, 0.28, 0.3], [0.74, 0.6, -0.2]]}
@@ -189,10 +189,22 @@ def test_failure_modes_tell_a_pass_through_a_near_miss_and_a_stall_apart(tmp_pat
         _episode(2, False, 0.06, 0.055),             # never in, ends 1 cm outside: near miss
         _episode(3, False, 0.33, 0.31, (0.5, 0.33)),  # never within 0.2 m: stalled far (Env 3: below the wall)
         _episode(4, False, 0.15, 0.12, (0.99, 0.5)),  # the rest, ending against the rim (x = 0.99 of a 1 m table)
+        _episode(5, False, 0.01, 0.01, fault=True),  # faulted: not a pass through the disc, whatever its distances
     ])
     out = mod.failure_modes(f)
-    assert out["modes"] == {"success": 1, "left_the_disc": 1, "near_miss": 1, "stalled_far": 1, "other": 1}
-    assert out["failures_at_table_edge"] == 1
+    assert out["modes"] == {"fault": 1, "success": 1, "left_the_disc": 1, "near_miss": 1, "stalled_far": 1, "other": 1}
+    assert out["failures_at_table_edge"] == 1 and out["stalled_far_final_target"] == [[0.5, 0.33]]
+
+
+def test_failure_modes_refuse_an_evaluation_without_the_episode_fields_they_need(tmp_path):
+    import pytest
+
+    from leaper.errors import ArtifactError
+
+    mod = _summary_module("failure_modes")
+    old = [{k: v for k, v in _episode(0, True, 0.01, 0.01).items() if k != "final"}]
+    with pytest.raises(ArtifactError, match="lack final"):
+        mod.failure_modes(_eval(tmp_path / "old.json", old))
 
 
 def test_failure_association_counts_each_shared_draw_once(tmp_path):
@@ -206,6 +218,8 @@ def test_failure_association_counts_each_shared_draw_once(tmp_path):
     top = out["features"][0]
     assert top["feature"] in ("friction.wall0", "start.target.yaw") and top["rho"] > 0.8 and top["p_bh"] < 0.01
     assert {r["feature"] for r in out["features"]} == {"friction.wall0", "start.target.yaw"}  # the constant ones are left out
+    # the same 10 draws stall in both: 10 draws in neither, 10 in both, where independence expects 5 / 10 / 5
+    assert out["draws_by_evals_in_mode"] == [10, 0, 10] and out["expected_if_independent"] == [5.0, 10.0, 5.0]
 
 
 def test_open_loop_quarters_count_as_the_results_tables():

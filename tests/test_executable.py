@@ -39,3 +39,27 @@ def test_select_executable_keeps_the_attempt_executable_from_the_most_states(sce
     assert chosen.meta["executable_fraction"] == fractions[best] and chosen.meta["attempt_executable"] == fractions
     fewest = min(range(3), key=lambda k: (len(singles[k]), k))
     assert best != fewest  # here the rule keeps another plan than planner.select=steps would (measured: 0.31 / 0.40 / 0.87)
+
+
+def test_executable_states_are_the_episodes_of_leaper_eval_open_loop_from_the_plan_states(scene1):
+    """The selection's shorter, batched episodes give state for state what `leaper eval controller=open_loop
+    eval.start=plan eval.randomise=false` gives, on a plan with states it executes from and states it does not."""
+    from leaper.control.controllers import OpenLoopController, plan_horizon
+    from leaper.envs.rearrangement import RearrangementEnv
+    from leaper.evaluation import evaluate
+
+    plan = scripted_push_plan(scene1)
+    states = plan.states.copy()
+    states[: len(plan) // 2, HAND, 0] += 0.12  # the first half's hand beside the target: those states miss
+    mixed = Plan(states=states, controls=plan.controls, durations=plan.durations, meta=dict(plan.meta))
+    ids = mixed.reset_state_ids(scene1)
+    env = RearrangementEnv(scene1, num_envs=4, randomise=False, obs_noise=False, threads=1)
+    env.horizon = plan_horizon(scene1, mixed)
+    r = evaluate(env, OpenLoopController(scene1, mixed, horizon=env.horizon), len(ids), 0,
+                 starts=mixed.states[ids], start_ids=ids)
+    env.close()
+    by_eval = {e.start_index: e.success for e in r.per_episode}
+    assert executable_states(scene1, mixed, max_states=len(ids)) == by_eval
+    assert 0 < sum(by_eval.values()) < len(ids)
+    few = executable_states(scene1, mixed, max_states=5)  # every k-th state, counted back from the last
+    assert 3 <= len(few) <= 5 and max(few) == ids[-1] and all(few[i] == by_eval[i] for i in few)
