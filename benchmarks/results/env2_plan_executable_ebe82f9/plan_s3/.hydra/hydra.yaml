@@ -1,6 +1,6 @@
 hydra:
   run:
-    dir: outputs/plan_env2_exec_s0
+    dir: outputs/plan_env2_exec_s3
   sweep:
     dir: outputs/multirun/${hydra.job.name}/${now:%Y-%m-%d}/${now:%H-%M-%S}
     subdir: ${hydra.job.num}_${hydra.job.override_dirname}
@@ -113,19 +113,19 @@ hydra:
   output_subdir: .hydra
   overrides:
     hydra:
-    - hydra.run.dir=outputs/plan_env2_exec_s0
+    - hydra.run.dir=outputs/plan_env2_exec_s3
     - hydra.mode=RUN
     task:
     - env=env2
     - planner.attempts=8
     - planner.select=executable
-    - seed=0
+    - seed=3
     - env.physics.threads=1
     - progress=false
   job:
     name: plan
     chdir: false
-    override_dirname: env.physics.threads=1,env=env2,planner.attempts=8,planner.select=executable,progress=false,seed=0
+    override_dirname: env.physics.threads=1,env=env2,planner.attempts=8,planner.select=executable,progress=false,seed=3
     id: ???
     num: ???
     config_name: plan
@@ -146,7 +146,7 @@ hydra:
   runtime:
     version: 1.3.8
     version_base: '1.3'
-    cwd: /work/runs-69e25bc
+    cwd: /work/runs-ebe82f9
     config_sources:
     - path: hydra.conf
       schema: pkg
@@ -157,7 +157,7 @@ hydra:
     - path: ''
       schema: structured
       provider: schema
-    output_dir: /work/runs-69e25bc/outputs/plan_env2_exec_s0
+    output_dir: /work/runs-ebe82f9/outputs/plan_env2_exec_s3
     choices:
       env: env2
       planner: pcrrt
