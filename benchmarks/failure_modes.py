@@ -25,7 +25,6 @@ features compared (scipy's `spearmanr`, `false_discovery_control`):
 from __future__ import annotations
 
 import argparse
-import itertools
 import json
 from pathlib import Path
 
@@ -33,12 +32,13 @@ import numpy as np
 from scipy.stats import false_discovery_control, spearmanr
 
 from leaper.config import scene_config
+from leaper.envs.mjcf import build_model
+from leaper.envs.rearrangement import PhysicsRandomiser
 from leaper.errors import ArtifactError, ConfigError
-from leaper.scene import Scene
+from leaper.scene import BODIES, Scene
 
 CLASSES = ("fault", "success", "left_the_disc", "near_miss", "stalled_far", "other")
 NEAR, FAR = 0.02, 0.2  # metres: a near miss ends within NEAR of the disc; a stall never comes within FAR of the goal
-BODY_NAMES = ("hand", "target", "cube2", "cube3")
 EPISODE_KEYS = ("episode", "success", "fault", "final_distance", "min_distance", "start", "final", "physics")
 
 
@@ -97,13 +97,13 @@ def failure_modes(eval_json: Path, near: float = NEAR, far: float = FAR) -> dict
     }
 
 
-def features(e: dict, walls: int) -> dict[str, float]:
-    """An episode's start coordinates and physics draws, by name (frictions in the randomiser's entity order)."""
-    out = {f"start.{b}.{c}": float(v) for b, pose in zip(BODY_NAMES, e["start"]) for c, v in zip("xy", pose[:2])}
-    out.update({f"start.{b}.yaw": float(pose[2]) for b, pose in zip(BODY_NAMES, e["start"])})
-    names = ["table", "rim", *(f"wall{i}" for i in range(walls)), "hand", *BODY_NAMES[1:]]
-    out.update({f"friction.{n}": float(v) for n, v in zip(names, e["physics"]["friction"])})
-    out.update({f"mass.{n}": float(v) for n, v in zip(BODY_NAMES[1:], e["physics"]["mass"])})
+def features(e: dict, friction_names: list[str]) -> dict[str, float]:
+    """An episode's start coordinates and physics draws, by name (`PhysicsRandomiser.friction_names`: the entity of each
+    friction draw; masses are the cubes')."""
+    out = {f"start.{b}.{c}": float(v) for b, pose in zip(BODIES, e["start"]) for c, v in zip("xy", pose[:2])}
+    out.update({f"start.{b}.yaw": float(pose[2]) for b, pose in zip(BODIES, e["start"])})
+    out.update({f"friction.{n}": float(v) for n, v in zip(friction_names, e["physics"]["friction"])})
+    out.update({f"mass.{n}": float(v) for n, v in zip(BODIES[1:], e["physics"]["mass"])})
     return out
 
 
@@ -120,12 +120,13 @@ def associate(evals: list[Path], mode: str, near: float = NEAR, far: float = FAR
     envs = sorted({d["env"] for d in loaded})
     if len(envs) > 1:
         raise ConfigError(f"--associate: the evaluations are of different envs ({', '.join(envs)}); give one env's")
-    walls = len(Scene.from_config(scene_config(envs[0])).walls)
+    scene = Scene.from_config(scene_config(envs[0]))
+    friction_names = PhysicsRandomiser(scene, build_model(scene)).friction_names
     draws: dict[tuple[int, int, bool], tuple[dict, list[bool]]] = {}
     for d in loaded:
         for e in d["per_episode"]:
             key = (int(d["seed"]), int(e["episode"]), bool(d["settings"]["randomise"]))  # nominal: the same starts, other physics
-            feats, hits = draws.setdefault(key, (features(e, walls), []))
+            feats, hits = draws.setdefault(key, (features(e, friction_names), []))
             hits.append(mode_of(e, float(d["settings"]["goal_radius"]), near, far) == mode)
     rows = [feats for feats, _ in draws.values()]
     share = np.array([np.mean(hits) for _, hits in draws.values()])
@@ -142,9 +143,9 @@ def associate(evals: list[Path], mode: str, near: float = NEAR, far: float = FAR
     if all(len(h) == n for _, h in draws.values()):
         hits = np.array([h for _, h in draws.values()])  # [draws, evals]
         rate = hits.mean(axis=0)
-        expected = np.zeros(n + 1)  # Poisson-binomial: k of the n evaluations in mode, each at its own rate
-        for combo in itertools.product((0, 1), repeat=n):
-            expected[sum(combo)] += np.prod([r if c else 1 - r for r, c in zip(rate, combo)])
+        expected = np.array([1.0])  # Poisson-binomial: k of the n evaluations in mode, each at its own rate
+        for r in rate:
+            expected = np.convolve(expected, [1 - r, r])
         result["draws_by_evals_in_mode"] = np.bincount(hits.sum(axis=1), minlength=n + 1).tolist()
         result["expected_if_independent"] = [round(float(x), 2) for x in len(draws) * expected]
     return result

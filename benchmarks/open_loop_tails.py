@@ -83,8 +83,9 @@ def spearman(x: list[float], y: list[float], resamples: int = 100_000) -> dict:
 
     test = permutation_test((np.asarray(x, dtype=float),), rho, permutation_type="pairings", n_resamples=resamples,
                             vectorized=True, random_state=0)
-    return {"rho": round(float(spearmanr(x, y).statistic), 3), "p_permutation": round(float(test.pvalue), 4),
-            "p_t_approximation": round(float(spearmanr(x, y).pvalue), 4), "resamples": resamples}
+    rank = spearmanr(x, y)
+    return {"rho": round(float(rank.statistic), 3), "p_permutation": round(float(test.pvalue), 4),
+            "p_t_approximation": round(float(rank.pvalue), 4), "resamples": resamples}
 
 
 def main(argv=None) -> None:

@@ -117,3 +117,15 @@ def test_a_rim_plan_replays_and_keeps_every_cube_clear_of_the_rim(scene1):
     assert np.max(np.abs(replayed - plan.states)[..., :2]) <= 1e-3 and scene1.in_goal(replayed[-1])
     model = PushingModel.of(scene1, cfg)
     assert all(model.problem(list(s.reshape(-1))) is None for s in plan.states)
+
+
+def test_each_friction_draw_is_named_by_the_entity_it_was_written_to(scene3):
+    """eval.json's physics["friction"][i] is the draw of randomiser.friction_names[i]: read it back from the model."""
+    env = RearrangementEnv(scene3, num_envs=1, seed=5, randomise=True, threads=1)
+    env.reset(states=scene3.x_I[None])
+    names, drawn, m = env.randomiser.friction_names, env.physics[0]["friction"], env.models[0]
+    assert names == ["table", "rim", "wall0", "hand", "target", "cube2", "cube3"]
+    geom = {"rim": "rim_xmin", "hand": "hand0"}
+    for name, value in zip(names, drawn, strict=True):
+        assert m.geom_friction[m.geom(geom.get(name, name)).id, 0] == pytest.approx(value)
+    env.close()

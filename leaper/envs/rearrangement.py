@@ -64,6 +64,10 @@ class PhysicsRandomiser:
             key = body if body != 0 else ("rim" if g in rim else -(g + 1))
             groups.setdefault(key, []).append(g)
         self.friction_groups = list(groups.values())
+        # The entity of each friction draw, in the order `apply` returns them (hand, target, cube2, cube3 by body name;
+        # table and each wall by geom name; "rim"): what eval.json's per-episode physics["friction"] lists mean.
+        self.friction_names = [k if k == "rim" else nominal.body(k).name if isinstance(k, int) and k > 0
+                               else nominal.geom(-k - 1).name for k in groups]
         self.pair_geoms = (nominal.pair_geom1.copy(), nominal.pair_geom2.copy())
 
     def _draw(self, rng: np.random.Generator, nominal: float, std_factor: float) -> float:
