@@ -384,3 +384,33 @@ def test_by_plan_groups_learners_of_one_plan_however_each_got_it(tmp_path):
         "HER": 1, **{m: 2 for m in curves}}
     report_main([str(tmp_path), "--by-plan", "--out", str(tmp_path / "report")])
     assert "QS LeaPER [reset.plan=40 steps #" in (tmp_path / "report" / "report.md").read_text()
+
+
+def test_final_evaluations_on_the_same_draws_are_compared_pairwise_and_others_are_not(tmp_path):
+    """Runs of one env and seed whose final evaluations ran the same episodes get the paired count and exact McNemar p;
+    a run on other draws, or one whose eval.json lacks per-episode draws, gets no row."""
+    from leaper.stats import paired_comparison
+
+    rng = np.random.default_rng(0)
+    draws = [{"start": rng.random((4, 3)).tolist(), "physics": {"mass": rng.random(3).tolist()}} for _ in range(40)]
+    other = [{**d, "physics": {"mass": [m + 0.1 for m in d["physics"]["mass"]]}} for d in draws]  # same starts, other physics
+    outcomes = {"her": rng.random(40) < 0.2, "leaper": rng.random(40) < 0.8, "frontier": rng.random(40) < 0.5}
+
+    def final_eval(successes, on):
+        per = [{"episode": k, "success": bool(s), **d} for k, (s, d) in enumerate(zip(successes, on))]
+        return json.dumps({**json.loads(eval_json("env3", "policy", float(np.mean(successes)), n=40)), "per_episode": per})
+
+    runs = [("her", 0.0, "uniform", 0, draws), ("leaper", 0.5, "uniform", 0, draws), ("frontier", 0.5, "frontier", 0, other),
+            ("leaper", 0.5, "uniform", 1, draws)]
+    for name, alpha, mode, seed, on in runs:
+        cfg = {"env": {"name": "env3"}, "reset": {"alpha": alpha, "plan": None, "plan_sampling": mode}, "seed": seed}
+        make_run(tmp_path / f"{name}_{seed}", "train", cfg, {"metrics.csv": metrics_csv([0.0, 0.5]),
+                                                            "eval.json": final_eval(outcomes[name], on)})
+    cfg = {"env": {"name": "env3"}, "reset": {"alpha": 0.0, "plan": None, "plan_sampling": "uniform"}, "seed": 1}
+    make_run(tmp_path / "her_1", "train", cfg, {"metrics.csv": metrics_csv([0.0]), "eval.json": eval_json("env3", "policy", 0.0)})
+    text = compose_report([tmp_path]).markdown
+    rows = [line for line in text.splitlines() if line.startswith("| env3 | 0 |") or line.startswith("| env3 | 1 |")]
+    t = paired_comparison(outcomes["her"], outcomes["leaper"])
+    assert t["only_a"] + t["only_b"] > 0
+    assert rows == [f"| env3 | 0 | HER | QS LeaPER [reset.plan_sampling=uniform] | 40 | {outcomes['her'].sum()} / "
+                    f"{outcomes['leaper'].sum()} | {t['both']} | {t['only_a']} / {t['only_b']} | {t['exact_mcnemar_p']:.2g} |"]

@@ -158,6 +158,49 @@ def replace_headline_block(text: str, lines: list[str], command: str, where: str
     return "".join(rows[:b] + block + rows[e:])
 
 
+def _final_outcomes(run: Run) -> tuple[list[bool], list] | None:
+    """A train run's final evaluation, episode by episode: the successes and the draws they ran on (each episode's id,
+    start state and physics draw). None when eval.json does not record them (runs older than its per-episode fields)."""
+    try:
+        per = run.json("eval.json").get("per_episode")
+    except (OSError, ValueError):
+        return None
+    if not per or any("start" not in e or "physics" not in e for e in per):
+        return None
+    return [bool(e["success"]) for e in per], [(e["episode"], e["start"], e["physics"]) for e in per]
+
+
+def paired_lines(train: list[Run]) -> list[str]:
+    """Each pair of methods (or settings) with the same env and learner seed whose final evaluations ran on the very
+    same draws (equal start states and physics, as every final evaluation at its default seed does): both, only one,
+    and the exact McNemar p (`leaper.stats.paired_comparison`). Paired, it tells two runs apart where their Wilson
+    intervals overlap; pairs whose draws differ are left out, not compared as if paired."""
+    from leaper.stats import paired_comparison
+
+    groups: dict[tuple[str, Any], list[tuple[Run, list[bool], list]]] = {}
+    for r in train:
+        if (got := _final_outcomes(r)) is not None:
+            groups.setdefault((r.env, r.seed), []).append((r, *got))
+    rows = []
+    for (env, seed), members in sorted(groups.items(), key=lambda kv: (kv[0][0], str(kv[0][1]))):
+        members.sort(key=lambda m: order_key(m[0].method))
+        for i, (a, sa, da) in enumerate(members):
+            for b, sb, db in members[i + 1:]:
+                if a.method == b.method or da != db:
+                    continue
+                t = paired_comparison(sa, sb)
+                rows.append(f"| {env} | {seed} | {a.method} | {b.method} | {len(sa)} | {sum(sa)} / {sum(sb)} | {t['both']} | "
+                            f"{t['only_a']} / {t['only_b']} | {t['exact_mcnemar_p']:.2g} |")
+    if not rows:
+        return []
+    return ["## Paired final evaluations", "",
+            "Runs of one env and learner seed whose final evaluations ran on the same episodes (the same start states "
+            "and physics draws): successes of each, how many succeed with both and with only one, and the exact McNemar p "
+            "(the two-sided binomial test of the discordant episodes).", "",
+            "| env | seed | A | B | episodes | successes A / B | both | only A / only B | exact McNemar p |",
+            "|---|---|---|---|---|---|---|---|---|", *rows, ""]
+
+
 def settings_lines(train: list[Run], evals: list[Run]) -> list[str]:
     """What the aggregates are made of: budgets, schedules, evaluation protocol, seeds, wall times.
 
@@ -296,6 +339,7 @@ def _markdown(runs: list[Run], threshold: float, paths, headline: list[str]) -> 
             vals = [agg.final_success(r) for r in train if r.env == env and r.method == method]
             lines.append(f"| {env} | {method} | {len(vals)} | {np.mean(vals):.2f} | {point:.2f} | [{lo:.2f}, {hi:.2f}] |")
         lines.append("")
+        lines += paired_lines(train)
     if evals:
         cells = agg.success_table(evals)
         envs = sorted({e for e, _ in cells})
