@@ -1,0 +1,8 @@
+- env=env2
+- seed=0
+- reset.plan=benchmarks/results/env2_s0/leaper/plan.npz
+- agent.n_step=5
+- train.episodes=3000
+- train.torch_threads=1
+- env.physics.threads=1
+- progress=false
