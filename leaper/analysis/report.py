@@ -161,10 +161,7 @@ def replace_headline_block(text: str, lines: list[str], command: str, where: str
 def _final_outcomes(run: Run) -> tuple[list[bool], list] | None:
     """A train run's final evaluation, episode by episode: the successes and the draws they ran on (each episode's id,
     start state and physics draw). None when eval.json does not record them (runs older than its per-episode fields)."""
-    try:
-        per = run.json("eval.json").get("per_episode")
-    except (OSError, ValueError):
-        return None
+    per = run.json("eval.json").get("per_episode")
     if not per or any("start" not in e or "physics" not in e for e in per):
         return None
     return [bool(e["success"]) for e in per], [(e["episode"], e["start"], e["physics"]) for e in per]
@@ -182,7 +179,7 @@ def paired_lines(train: list[Run]) -> list[str]:
         if (got := _final_outcomes(r)) is not None:
             groups.setdefault((r.env, r.seed), []).append((r, *got))
     rows = []
-    for (env, seed), members in sorted(groups.items(), key=lambda kv: (kv[0][0], str(kv[0][1]))):
+    for (env, seed), members in sorted(groups.items(), key=lambda kv: (kv[0][0], natural_key(str(kv[0][1])))):
         members.sort(key=lambda m: order_key(m[0].method))
         for i, (a, sa, da) in enumerate(members):
             for b, sb, db in members[i + 1:]:
