@@ -24,6 +24,7 @@ import numpy as np
 from mujoco import rollout
 
 from leaper.config import scene_config
+from leaper.io import json_default, write_json_atomic
 from leaper.envs.rearrangement import RearrangementEnv
 from leaper.scene import Scene
 
@@ -97,11 +98,9 @@ def main() -> None:
         "results": results,
         "targets": {"env_overhead_1t_max": 0.25, "env_2t_over_raw_1t_min": 1.5, "at_B_ge": 8},
     }
-    text = json.dumps(out, indent=2)
-    print(text)
+    print(json.dumps(out, indent=2, default=json_default))
     if args.out:
-        with open(args.out, "w") as f:
-            f.write(text + "\n")
+        write_json_atomic(args.out, out)  # whole or not at all: no half-written result
 
 
 if __name__ == "__main__":

@@ -25,6 +25,8 @@ import time
 
 import numpy as np
 
+from leaper.io import json_default, write_json_atomic
+
 
 def main() -> None:
     ap = argparse.ArgumentParser()
@@ -119,11 +121,9 @@ def main() -> None:
         out["variants"].append(row)
         print(json.dumps(row), flush=True)
     out.update(machine=machine(), load=list(os.getloadavg()), python=platform.python_version(), time=time.strftime("%Y-%m-%d %H:%M"))
-    text = json.dumps(out, indent=1)
+    print(json.dumps(out, indent=2, default=json_default))
     if args.out:
-        with open(args.out, "w") as f:
-            f.write(text + "\n")
-    print(text)
+        write_json_atomic(args.out, out)  # whole or not at all: no half-written result
 
 
 if __name__ == "__main__":

@@ -17,6 +17,8 @@ import time
 
 import numpy as np
 
+from leaper.io import json_default, write_json_atomic
+
 
 def main() -> None:
     ap = argparse.ArgumentParser()
@@ -76,11 +78,9 @@ def main() -> None:
         "per_iteration": per_iter, "gain_abs_max": float(np.abs(r.K).max()),
         "machine": {"cpus": os.cpu_count(), "python": platform.python_version(), "loadavg_1min": os.getloadavg()[0]},
     }
-    text = json.dumps(out, indent=2)
-    print(text)
+    print(json.dumps(out, indent=2, default=json_default))
     if args.out:
-        with open(args.out, "w") as f:
-            f.write(text + "\n")
+        write_json_atomic(args.out, out)  # whole or not at all: no half-written result
 
 
 if __name__ == "__main__":
