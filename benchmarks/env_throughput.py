@@ -14,7 +14,6 @@ Targets (the project's env-throughput goals; docs/benchmarks.md): env overhead =
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import platform
 import time
@@ -24,8 +23,8 @@ import numpy as np
 from mujoco import rollout
 
 from leaper.config import scene_config
-from leaper.io import json_default, write_json_atomic
 from leaper.envs.rearrangement import RearrangementEnv
+from leaper.io import json_text, write_text_atomic
 from leaper.scene import Scene
 
 
@@ -98,9 +97,10 @@ def main() -> None:
         "results": results,
         "targets": {"env_overhead_1t_max": 0.25, "env_2t_over_raw_1t_min": 1.5, "at_B_ge": 8},
     }
-    print(json.dumps(out, indent=2, default=json_default))
+    text = json_text(out)
+    print(text, end="")
     if args.out:
-        write_json_atomic(args.out, out)  # whole or not at all: no half-written result
+        write_text_atomic(args.out, text)  # whole or not at all: no half-written result
 
 
 if __name__ == "__main__":

@@ -25,7 +25,7 @@ import time
 
 import numpy as np
 
-from leaper.io import json_default, write_json_atomic
+from leaper.io import json_text, write_text_atomic
 
 
 def main() -> None:
@@ -121,9 +121,10 @@ def main() -> None:
         out["variants"].append(row)
         print(json.dumps(row), flush=True)
     out.update(machine=machine(), load=list(os.getloadavg()), python=platform.python_version(), time=time.strftime("%Y-%m-%d %H:%M"))
-    print(json.dumps(out, indent=2, default=json_default))
+    text = json_text(out)
+    print(text, end="")
     if args.out:
-        write_json_atomic(args.out, out)  # whole or not at all: no half-written result
+        write_text_atomic(args.out, text)  # whole or not at all: no half-written result
 
 
 if __name__ == "__main__":

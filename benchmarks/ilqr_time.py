@@ -10,14 +10,13 @@ solve (reason converged or stationary, not stalled_no_descent/time_limit) in <= 
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import platform
 import time
 
 import numpy as np
 
-from leaper.io import json_default, write_json_atomic
+from leaper.io import json_text, write_text_atomic
 
 
 def main() -> None:
@@ -78,9 +77,10 @@ def main() -> None:
         "per_iteration": per_iter, "gain_abs_max": float(np.abs(r.K).max()),
         "machine": {"cpus": os.cpu_count(), "python": platform.python_version(), "loadavg_1min": os.getloadavg()[0]},
     }
-    print(json.dumps(out, indent=2, default=json_default))
+    text = json_text(out)
+    print(text, end="")
     if args.out:
-        write_json_atomic(args.out, out)  # whole or not at all: no half-written result
+        write_text_atomic(args.out, text)  # whole or not at all: no half-written result
 
 
 if __name__ == "__main__":

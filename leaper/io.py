@@ -34,8 +34,13 @@ def write_text_atomic(path: str | Path, text: str) -> None:
         tmp.write_text(text)
 
 
+def json_text(data: Any) -> str:
+    """The JSON text every artefact of the project is written as (write_json_atomic), for printing it too."""
+    return json.dumps(data, indent=2, default=json_default) + "\n"
+
+
 def write_json_atomic(path: str | Path, data: Any) -> None:
-    write_text_atomic(path, json.dumps(data, indent=2, default=json_default) + "\n")
+    write_text_atomic(path, json_text(data))
 
 
 def json_default(o: Any) -> Any:
