@@ -134,7 +134,8 @@ def test_benchmark_scripts_answer_a_user_error_in_one_line_with_exit_2():
     cases = [(name, ["--plan", "/nonexistent/plan.npz"], "no plan at /nonexistent/plan.npz")
              for name in ("ilqr_gradient_check", "ilqr_time", "ilqr_feedback")]
     cases += [("ilqr_time", ["--env", "env9"], "env=env9: unknown option"),
-              ("ablation_budget", ["train.bogus=1"], "train.bogus: unknown key")]
+              ("ablation_budget", ["train.bogus=1"], "train.bogus: unknown key"),
+              ("segment_fidelity", ["/nonexistent/plan.npz"], "no plan at /nonexistent/plan.npz")]
     for name, args, message in cases:
         out = subprocess.run([sys.executable, str(ROOT / "benchmarks" / f"{name}.py"), *args], capture_output=True,
                              text=True, timeout=120)
@@ -237,3 +238,28 @@ def test_open_loop_spearman_takes_its_p_value_from_permutations():
     assert out["rho"] == 1.0 and abs(out["p_permutation"] - 2 / 720) < 1e-4
     tied = spearman([0.7, 0.3, 0.25, 0.2, 0.15, 0.12, 0.09, 0.08, 0.08], [0.81, 0.5, 0.26, 0, 0, 0, 0.31, 0, 0])
     assert tied["p_permutation"] > tied["p_t_approximation"]  # the nine Env 3 plans: 0.056 against 0.046
+
+
+def test_segment_fidelity_measures_each_segment_from_its_knot_against_the_next(scene1):
+    """A plan recorded in MuJoCo ends each segment at its next knot; the same plan with the hand's path 15 cm beside
+    the target's moves no cube, so each segment's error is exactly how far the plan moved the target."""
+    import numpy as np
+
+    from leaper.learning.scripted import scripted_push_plan
+    from leaper.planning.plan import Plan
+    from leaper.scene import HAND, TARGET
+
+    mod = _summary_module("segment_fidelity")
+    plan = scripted_push_plan(scene1)
+    segs = mod.segment_errors(scene1, plan)
+    valid = set(plan.reset_state_ids(scene1))
+    assert [s["segment"] for s in segs] == [i for i in sorted(valid) if i + 1 in valid]
+    assert sum(s["target_moved_m"] > 0.001 for s in segs) > len(segs) / 2
+    assert max(s["target_error_m"] for s in segs) < 0.01
+    side = np.array([-1.0, 1.0]) * (scene1.goal - scene1.x_I[TARGET, :2])[::-1]
+    states = plan.states.copy()
+    states[:, HAND, :2] += 0.15 * side / np.linalg.norm(side)
+    aside = mod.segment_errors(scene1, Plan(states=states, controls=plan.controls, durations=plan.durations,
+                                            meta=dict(plan.meta)))
+    assert aside and all(abs(s["target_error_m"] - s["target_moved_m"]) < 1e-3 for s in aside)
+    assert max(s["target_error_m"] for s in aside) > 0.005

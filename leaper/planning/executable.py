@@ -1,7 +1,8 @@
 """How much of a plan MuJoCo executes open-loop: for choosing among planner.attempts.
 
-The planner's 2-D pushing model and MuJoCo agree on each segment of a plan (from any Env 3 knot at rest, nominal
-physics, one segment's push ends within 1.5 cm of the next knot, median 2 mm), but a plan executed open-loop adds up
+The planner's 2-D pushing model and MuJoCo agree on each segment of a plan (from each knot of the six Env 3 QS plans
+trained on, at rest in nominal physics, one segment ends with the target 1.5 mm from the next knot on the median, 4.3 mm
+at the 90th percentile, 2.2 cm at most: `benchmarks/segment_fidelity.py`), but a plan executed open-loop adds up
 those errors, and how fast they grow differs from plan to plan. `executable_states` runs the paper's open-loop
 controller (`OpenLoopController`: the hand tracks the plan's hand states) in the scene's nominal MuJoCo model,
 without observation noise, from each of the plan's reset states at rest, on through the plan's rest (the same
