@@ -1,0 +1,8 @@
+- env=env1
+- seed=1
+- reset.plan=/work/main/benchmarks/results/env1_s1/leaper/plan.npz
+- reset.alpha=0.2
+- train.episodes=2000
+- train.torch_threads=1
+- env.physics.threads=1
+- progress=false

@@ -1,0 +1,8 @@
+- env=env2
+- seed=1
+- reset.plan=/work/main/benchmarks/results/env2_s1/leaper/plan.npz
+- reset.alpha=0.8
+- train.episodes=3500
+- train.torch_threads=1
+- env.physics.threads=1
+- progress=false
