@@ -49,7 +49,7 @@ def segment_errors(scene: Scene, plan: Plan) -> list[dict]:
                 batch = ids[b : b + env.num_envs]
                 r = evaluate(env, controller, len(batch), 0, starts=plan.states[batch], start_ids=batch)
                 for e in r.per_episode:
-                    i = e.start_index
+                    i = e.start_index  # rows 1-3 of a C-state are the cubes, the target first (leaper.scene.BODIES)
                     err = np.linalg.norm(np.asarray(e.final)[1:, :2] - plan.states[i + 1][1:, :2], axis=1)
                     moved = np.linalg.norm(plan.states[i + 1][1:, :2] - plan.states[i][1:, :2], axis=1)
                     out.append({"segment": i, "steps": length, "target_error_m": round(float(err[0]), 4),
