@@ -1,0 +1,9 @@
+- env=env2
+- planner.contact=weld
+- seed=0
+- reset.plan=/work/main/benchmarks/results/env2_s0/weld/plan.npz
+- reset.alpha=0.2
+- train.episodes=3000
+- train.torch_threads=1
+- env.physics.threads=1
+- progress=false
