@@ -8,7 +8,7 @@ from the plan's own knot, so errors do not add up along the plan as they do open
 whose docstring quotes this file's result).
 
     python benchmarks/segment_fidelity.py benchmarks/results/env3_s0/leaper/plan.npz ... \\
-        --out benchmarks/results/segment_fidelity_env3.json
+        --out benchmarks/results/segment_fidelity.json
 """
 
 from __future__ import annotations
@@ -24,10 +24,9 @@ from leaper.control.controllers import OpenLoopController, knot_steps, plan_hori
 from leaper.envs.rearrangement import RearrangementEnv
 from leaper.evaluation import evaluate
 from leaper.io import json_text, write_json_atomic
+from leaper.planning.executable import NUM_ENVS
 from leaper.planning.plan import Plan
 from leaper.scene import Scene
-
-NUM_ENVS = 20
 
 
 def segment_errors(scene: Scene, plan: Plan) -> list[dict]:
@@ -88,13 +87,14 @@ def main() -> None:
                       "faults": sum(s["fault"] for s in segs),
                       "target_error_mm_by_segment": {s["segment"]: round(1000 * s["target_error_m"], 1) for s in segs}})
         groups.setdefault(f"{plans[-1]['env']} {plans[-1]['contact']}", []).append(segs)
+    pooled = {k: sum(v, []) for k, v in groups.items()}
     result = {"what": "one plan segment executed open-loop from its knot at rest in nominal MuJoCo: the objects' error "
                       "against the next knot", "command": "python benchmarks/segment_fidelity.py "
                       + " ".join(str(p) for p in a.plans), "commit": a.commit, "machine": machine(),
-              "by_env_and_contact": {k: {"plans": len(v), "segments": sum(map(len, v)),
-                                         "target_error_m": summary(sum(v, []), "target_error_m"),
-                                         "max_cube_error_m": summary(sum(v, []), "max_cube_error_m")}
-                                     for k, v in groups.items()},
+              "by_env_and_contact": {k: {"plans": len(groups[k]), "segments": len(v),
+                                         "target_error_m": summary(v, "target_error_m"),
+                                         "max_cube_error_m": summary(v, "max_cube_error_m")}
+                                     for k, v in pooled.items()},
               "plans": plans, "wall_s": round(time.perf_counter() - t0, 1)}
     print(json_text({k: v for k, v in result.items() if k != "plans"}
                     | {"plans": [{k: v for k, v in p.items() if k != "target_error_mm_by_segment"} for p in plans]}), end="")
