@@ -8,6 +8,7 @@ defaults:
   - reset: leaper          # reset distribution: leaper (alpha 0.5) | her (alpha 0)
   - agent: ddpg_her        # learner hyperparameters
   - method: null           # method=her|qs_leaper|weld_leaper: the paper's three methods as one choice (conf/method/)
+  - optional reset/scene@reset: ${reset}_${env}  # a scene's own reset settings (conf/reset/scene/): Env 2's LeaPER alpha 0.2
   - _self_
 hydra:
   job:

@@ -115,9 +115,37 @@ def test_the_papers_three_methods_are_one_group_to_sweep_over():
 
     jobs = typed_jobs("train", TrainCommand, ["-m", "method=her,qs_leaper,weld_leaper", "env=env2"])
     assert [(j.env.name, j.reset.alpha, j.planner.contact) for j in jobs] == [
-        ("env2", 0.0, "quasistatic"), ("env2", 0.5, "quasistatic"), ("env2", 0.5, "weld")]
+        ("env2", 0.0, "quasistatic"), ("env2", 0.2, "quasistatic"), ("env2", 0.2, "weld")]  # Env 2's own alpha (below)
     bare = typed_jobs("train", TrainCommand, [])[0]
     assert typed_jobs("train", TrainCommand, ["method=qs_leaper"])[0] == bare  # the default is QS LeaPER
     assert typed_jobs("train", TrainCommand, ["method=her", "reset.alpha=0.3"])[0].reset.alpha == 0.3  # the command line wins
     with pytest.raises(ConfigError, match=r"method=mine: unknown option; available: her, qs_leaper, weld_leaper"):
         typed_jobs("train", TrainCommand, ["method=mine"])
+
+
+def test_a_scene_may_set_leapers_reset_settings_and_her_and_the_command_line_are_untouched(tmp_path):
+    """conf/reset/scene/<reset>_<env>.yaml is merged over the reset option when it exists: Env 2's LeaPER alpha is 0.2
+    (the alpha study: docs/results.md), Env 1's and Env 3's the reset option's 0.5, HER's stays 0 on every scene."""
+    from leaper.cli.common import typed_jobs
+
+    alpha = lambda *argv: typed_jobs("train", TrainCommand, list(argv))[0].reset.alpha  # noqa: E731
+    assert [alpha(f"env={e}") for e in ("env1", "env2", "env3")] == [0.5, 0.2, 0.5]
+    assert [alpha("env=env2", f"method={m}") for m in ("her", "qs_leaper", "weld_leaper")] == [0.0, 0.2, 0.2]
+    assert alpha("env=env2", "reset=her") == 0.0
+    assert alpha("env=env2", "reset.alpha=0.5") == 0.5  # the command line wins
+    assert [j.reset.alpha for j in typed_jobs("train", TrainCommand, ["-m", "env=env1,env2"])] == [0.5, 0.2]
+    # a user's scene with its own file, from the user's config dir
+    (tmp_path / "env").mkdir()
+    (tmp_path / "env" / "mine.yaml").write_text(
+        "defaults:\n  - base_scene\n  - _self_\nname: mine\ngoal: {position: [0.5, 0.6]}\n"
+        "cubes:\n  others: [[0.3, 0.3, 0.0], [0.7, 0.5, 0.0]]\n")
+    mine = ["--config-dir", str(tmp_path), "env=mine"]
+    assert alpha(*mine) == 0.5
+    (tmp_path / "reset" / "scene").mkdir(parents=True)
+    (tmp_path / "reset" / "scene" / "leaper_mine.yaml").write_text("alpha: 0.3\nplan_sampling: frontier\n")
+    job = typed_jobs("train", TrainCommand, mine)[0]
+    assert (job.reset.alpha, job.reset.plan_sampling) == (0.3, "frontier")
+    assert alpha(*mine, "method=her") == 0.0
+    (tmp_path / "reset" / "scene" / "leaper_mine.yaml").write_text("alpah: 0.3\n")  # a typo is refused, naming the key
+    with pytest.raises(ConfigError, match="alpah"):
+        typed_jobs("train", TrainCommand, mine)

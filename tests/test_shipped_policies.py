@@ -18,7 +18,7 @@ POLICIES = Path(__file__).resolve().parents[1] / "policies"
 RESULTS = Path(__file__).resolve().parents[1] / "benchmarks" / "results"
 # (file, env, the eval.json of the training run's final evaluation: 100 episodes, eval seed 1000, randomised physics, from S)
 SHIPPED = [("env1.pt", "env1", RESULTS / "env1_s0" / "leaper" / "eval.json"),
-           ("env2.pt", "env2", RESULTS / "env2_s0" / "leaper" / "eval.json"),
+           ("env2.pt", "env2", RESULTS / "env2_alpha_c14d5bd" / "alpha0.2_s0" / "eval.json"),
            ("env3.pt", "env3", RESULTS / "env3_s0" / "leaper" / "eval.json")]
 
 
@@ -26,10 +26,10 @@ SHIPPED = [("env1.pt", "env1", RESULTS / "env1_s0" / "leaper" / "eval.json"),
 def test_a_shipped_policy_repeats_its_final_evaluation(name, env, recorded):
     """Episode for episode, to floating-point differences between CPUs: on the CPU that trained a policy its evaluation
     repeats bit for bit, but on another (an AMD EPYC against an Intel Xeon VM) torch's and libm's kernels round
-    differently and a few chaotic episodes end the other way (Env 1: 99 of 100 episodes end as recorded, Env 2: 94;
-    success 0.90 and 0.77 against 0.91 and 0.81). So: most episodes end as recorded, and the median episode ends
+    differently and a few chaotic episodes end the other way (Env 1: 99 of 100 episodes end as recorded, success 0.90
+    against 0.91; the earlier Env 2 policy 94). So: most episodes end as recorded, and the median episode ends
     within 0.1 mm of where it did (seen: under a micrometre). A broken policy, normaliser or scene agrees with neither (a policy
-    that fails everything would still match Env 2's 19 recorded failures, far below 90)."""
+    that fails everything would still match Env 2's 11 recorded failures, far below 90)."""
     path = POLICIES / name
     assert path.stat().st_size < 2_000_000  # a policy file, not a training checkpoint
     controller = PolicyController(path)
