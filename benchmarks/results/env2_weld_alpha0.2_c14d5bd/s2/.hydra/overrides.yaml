@@ -1,0 +1,8 @@
+- env=env2
+- planner.contact=weld
+- seed=2
+- reset.plan=/work/main/benchmarks/results/env2_s2/weld/plan.npz
+- reset.alpha=0.2
+- train.torch_threads=1
+- env.physics.threads=1
+- progress=false
