@@ -1,0 +1,5 @@
+- train.resume=true
+- train.episodes=5000
+- train.torch_threads=1
+- env.physics.threads=1
+- progress=false
