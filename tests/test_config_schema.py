@@ -135,10 +135,9 @@ def test_a_scene_may_set_leapers_reset_settings_and_her_and_the_command_line_are
     assert alpha("env=env2", "reset.alpha=0.5") == 0.5  # the command line wins
     assert [j.reset.alpha for j in typed_jobs("train", TrainCommand, ["-m", "env=env1,env2"])] == [0.5, 0.2]
     # a user's scene with its own file, from the user's config dir
-    (tmp_path / "env").mkdir()
-    (tmp_path / "env" / "mine.yaml").write_text(
-        "defaults:\n  - base_scene\n  - _self_\nname: mine\ngoal: {position: [0.5, 0.6]}\n"
-        "cubes:\n  others: [[0.3, 0.3, 0.0], [0.7, 0.5, 0.0]]\n")
+    from tests.scene_files import write_scene
+
+    write_scene(tmp_path, "mine")
     mine = ["--config-dir", str(tmp_path), "env=mine"]
     assert alpha(*mine) == 0.5
     (tmp_path / "reset" / "scene").mkdir(parents=True)
