@@ -1,6 +1,6 @@
 """Small statistics shared by training, evaluation and the reports: the Wilson interval of a success
-rate, the Student-t interval of a mean across seeds, and the exact McNemar test of two controllers
-evaluated on the same episodes."""
+rate, the Student-t interval of a mean across seeds, the exact McNemar test of two controllers
+evaluated on the same episodes, and the exact sign test of two methods' episodes to a threshold seed by seed."""
 
 from __future__ import annotations
 
@@ -63,3 +63,24 @@ def paired_comparison(a, b) -> dict:
     p = binomtest(only_a, only_a + only_b, 0.5).pvalue if only_a + only_b else 1.0
     return {"both": int((a & b).sum()), "only_a": only_a, "only_b": only_b, "neither": int((~a & ~b).sum()),
             "exact_mcnemar_p": float(p)}
+
+
+def paired_seed_comparison(a: dict, b: dict) -> dict:
+    """Two methods' episodes to a success threshold on the learner seeds both ran (`a`, `b`: seed -> episodes, inf when
+    the run never got there): in how many seeds each got there first and how many tie, the exact sign test of the untied
+    seeds (two-sided binomial test against 1/2, scipy.stats.binomtest; 1.0 when every seed ties), and the median over
+    the seeds where both got there of episodes(a) / episodes(b), how many times fewer episodes b needed.
+
+    A sign test rather than Wilcoxon's signed-rank test because a run that never got there has no number of episodes,
+    only a sign: it counts as the later of the two (both never: a tie). With few seeds it is weak, and says so: five seeds
+    all one way give p = 0.0625."""
+    from scipy.stats import binomtest
+
+    seeds = sorted(set(a) & set(b))
+    x = np.array([a[s] for s in seeds], dtype=float)
+    y = np.array([b[s] for s in seeds], dtype=float)
+    a_first, b_first = int((x < y).sum()), int((y < x).sum())
+    both = np.isfinite(x) & np.isfinite(y)
+    return {"seeds": seeds, "a_first": a_first, "b_first": b_first, "ties": len(seeds) - a_first - b_first,
+            "sign_test_p": float(binomtest(a_first, a_first + b_first, 0.5).pvalue) if a_first + b_first else 1.0,
+            "median_ratio": float(np.median(x[both] / y[both])) if both.any() else float("nan")}

@@ -414,3 +414,22 @@ def test_final_evaluations_on_the_same_draws_are_compared_pairwise_and_others_ar
     assert t["only_a"] + t["only_b"] > 0
     assert rows == [f"| env3 | 0 | HER | QS LeaPER [reset.plan_sampling=uniform] | 40 | {outcomes['her'].sum()} / "
                     f"{outcomes['leaper'].sum()} | {t['both']} | {t['only_a']} / {t['only_b']} | {t['exact_mcnemar_p']:.2g} |"]
+
+
+def test_methods_sharing_seeds_are_compared_seed_by_seed_and_a_run_that_never_got_there_counts_as_the_later(sweep):
+    """Episodes to 80 %, paired by learner seed: a seed where only one run got there is that run's win (no number of
+    episodes is invented for the other), both never is a tie, and the sign test and median ratio use only what was seen."""
+    from scipy.stats import binomtest
+
+    from leaper.stats import paired_seed_comparison
+
+    inf = float("inf")
+    t = paired_seed_comparison({0: 3000, 1: inf, 2: 4000, 3: inf, 7: 100}, {0: 1000, 1: 2000, 2: 4000, 3: inf, 5: 50})
+    assert t == {"seeds": [0, 1, 2, 3], "a_first": 0, "b_first": 2, "ties": 2, "sign_test_p": binomtest(0, 2, 0.5).pvalue,
+                 "median_ratio": 2.0}  # seeds 0 and 2: 3000 / 1000 and 4000 / 4000
+    assert paired_seed_comparison({0: inf}, {0: inf})["sign_test_p"] == 1.0
+    # In the report: HER (seed 0 at 400, seed 1 never) against QS LeaPER (200, 300); the weld run shares one seed only.
+    text = compose_report([sweep]).markdown
+    section = text.split("### Seed by seed: which method got to 80% first")[1].split("##")[0]
+    assert [line for line in section.splitlines() if line.startswith("| env1")] == [
+        "| env1 | HER | QS LeaPER | 0, 1 | 0 / 2 / 0 | 0.5 | 2.00 |"]

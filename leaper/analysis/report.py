@@ -198,6 +198,35 @@ def paired_lines(train: list[Run]) -> list[str]:
             "|---|---|---|---|---|---|---|---|---|", *rows, ""]
 
 
+def seed_pair_lines(rows: list[agg.EpisodesToSuccess], threshold: float) -> list[str]:
+    """Each pair of methods of one env that share two or more learner seeds, compared seed by seed on episodes to the
+    threshold (`leaper.stats.paired_seed_comparison`): which got there first in how many seeds, the exact sign test, and
+    the median per-seed ratio. The paper's claim (LeaPER needs fewer episodes than HER) is a paired claim across seeds;
+    the medians of the table above are not paired."""
+    from leaper.stats import paired_seed_comparison
+
+    out = []
+    for env in sorted({r.env for r in rows}):
+        cells = sorted((r for r in rows if r.env == env), key=lambda r: order_key(r.method))
+        for i, a in enumerate(cells):
+            for b in cells[i + 1:]:
+                t = paired_seed_comparison(dict(zip(a.seeds, a.per_seed)), dict(zip(b.seeds, b.per_seed)))
+                if len(t["seeds"]) < 2:
+                    continue
+                ratio = f"{t['median_ratio']:.2f}" if np.isfinite(t["median_ratio"]) else "-"
+                out.append(f"| {env} | {a.method} | {b.method} | {', '.join(map(str, t['seeds']))} | {t['a_first']} / "
+                           f"{t['b_first']} / {t['ties']} | {t['sign_test_p']:.2g} | {ratio} |")
+    if not out:
+        return []
+    return [f"### Seed by seed: which method got to {threshold:.0%} first", "",
+            "Methods of one env on the learner seeds both ran: in how many seeds A got there first, B did, or neither "
+            "(a seed that never got there counts as the later; both never, a tie); the exact sign test of the untied seeds "
+            "(five seeds all one way give p = 0.0625); and the median, over seeds where both got there, of A's episodes "
+            "over B's.", "",
+            "| env | A | B | seeds | A first / B first / tie | exact sign-test p | median per-seed A / B |",
+            "|---|---|---|---|---|---|---|", *out, ""]
+
+
 def settings_lines(train: list[Run], evals: list[Run]) -> list[str]:
     """What the aggregates are made of: budgets, schedules, evaluation protocol, seeds, wall times.
 
@@ -328,7 +357,8 @@ def _markdown(runs: list[Run], threshold: float, paths, headline: list[str]) -> 
         for r in sorted(rows, key=lambda r: (r.env, order_key(r.method))):
             lines.append(f"| {r.env} | {r.method} | {len(r.per_seed)} | {r.reached} | {_fmt_eps(r.percentile(50))} | "
                          f"{_fmt_eps(r.percentile(20))} | {_fmt_eps(r.percentile(80))} | {', '.join(f'{_fmt_eps(v)} (seed {sd})' for sd, v in zip(r.seeds, r.per_seed))} |")
-        lines += ["", "## Final success of training runs", "",
+        lines += [""] + seed_pair_lines(rows, threshold)
+        lines += ["## Final success of training runs", "",
                   "| env | method | seeds | mean final success | IQM (rliable) | IQM 90 % CI (stratified bootstrap) |",
                   "|---|---|---|---|---|---|"]
         iqm = agg.iqm_by_method(train)
