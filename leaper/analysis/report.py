@@ -203,14 +203,20 @@ def seed_pair_lines(rows: list[agg.EpisodesToSuccess], threshold: float) -> list
     threshold (`leaper.stats.paired_seed_comparison`): which got there first in how many seeds, the exact sign test, and
     the median per-seed ratio. The paper's claim (LeaPER needs fewer episodes than HER) is a paired claim across seeds;
     the medians of the table above are not paired."""
+    from collections import Counter
+
     from leaper.stats import paired_seed_comparison
+
+    def by_seed(r: agg.EpisodesToSuccess) -> dict:  # a seed run twice in one cell, or unknown (-1), has no one value to pair
+        n = Counter(r.seeds)
+        return {s: v for s, v in zip(r.seeds, r.per_seed) if n[s] == 1 and s != -1}
 
     out = []
     for env in sorted({r.env for r in rows}):
         cells = sorted((r for r in rows if r.env == env), key=lambda r: order_key(r.method))
         for i, a in enumerate(cells):
             for b in cells[i + 1:]:
-                t = paired_seed_comparison(dict(zip(a.seeds, a.per_seed)), dict(zip(b.seeds, b.per_seed)))
+                t = paired_seed_comparison(by_seed(a), by_seed(b))
                 if len(t["seeds"]) < 2:
                     continue
                 ratio = f"{t['median_ratio']:.2f}" if np.isfinite(t["median_ratio"]) else "-"
@@ -220,7 +226,8 @@ def seed_pair_lines(rows: list[agg.EpisodesToSuccess], threshold: float) -> list
         return []
     return [f"### Seed by seed: which method got to {threshold:.0%} first", "",
             "Methods of one env on the learner seeds both ran: in how many seeds A got there first, B did, or neither "
-            "(a seed that never got there counts as the later; both never, a tie); the exact sign test of the untied seeds "
+            "(a seed that never got there counts as the later; both never, a tie; a seed run twice in one method is left out); "
+            "the exact sign test of the untied seeds "
             "(five seeds all one way give p = 0.0625); and the median, over seeds where both got there, of A's episodes "
             "over B's.", "",
             "| env | A | B | seeds | A first / B first / tie | exact sign-test p | median per-seed A / B |",
