@@ -1,0 +1,6 @@
+- env=env2
+- method=her
+- seed=7
+- train.torch_threads=1
+- env.physics.threads=1
+- progress=false

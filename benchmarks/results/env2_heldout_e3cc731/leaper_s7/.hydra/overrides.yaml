@@ -1,0 +1,5 @@
+- env=env2
+- seed=7
+- train.torch_threads=1
+- env.physics.threads=1
+- progress=false
