@@ -1,6 +1,7 @@
 """`leaper report` on run folders laid out as the commands write them (the layout docs/commands/train.md, eval.md and plan.md describe)."""
 
 import json
+import shutil
 import subprocess
 import sys
 
@@ -434,8 +435,5 @@ def test_methods_sharing_seeds_are_compared_seed_by_seed_and_a_run_that_never_go
     assert [line for line in section.splitlines() if line.startswith("| env1")] == [
         "| env1 | HER | QS LeaPER | 0, 1 | 0 / 2 / 0 | 0.5 | 2.00 |"]
     # A second HER run of seed 0 leaves no one HER value for seed 0: it is not paired, and one seed is no comparison.
-    cfg = {"env": {"name": "env1"}, "reset": {"alpha": 0.0, "plan": None}, "planner": {"contact": "quasistatic"}, "seed": 0,
-           "train": {"episodes": 400, "num_envs": 4, "updates_per_cycle": 40, "eval_every": 100, "eval_episodes": 20,
-                     "final_eval_episodes": 100}}
-    make_run(sweep / "sweep" / "again", "train", cfg, {"metrics.csv": metrics_csv([0.9]), "eval.json": eval_json("env1", "policy", 0.9)})
+    shutil.copytree(sweep / "sweep" / "0_alpha=0.0,seed=0", sweep / "sweep" / "again")
     assert "| env1 | HER | QS LeaPER |" not in compose_report([sweep]).markdown
