@@ -63,6 +63,9 @@ def episodes_to_success(rows: list[dict], threshold: float = 0.8) -> float:
     return float("inf")
 
 
+UNKNOWN_SEED = -1  # EpisodesToSuccess.seeds entry of a run whose config names no seed (it sorts first; never paired)
+
+
 @dataclass
 class EpisodesToSuccess:
     env: str
@@ -84,7 +87,7 @@ def episodes_to_threshold(train_runs: list[Run], threshold: float = 0.8) -> list
     for run in train_runs:
         rows = run.metrics()
         trained = max((r["episodes"] for r in rows), default=0.0)
-        groups[(run.env, run.method)].append((run.seed if run.seed is not None else -1, episodes_to_success(rows, threshold), trained))
+        groups[(run.env, run.method)].append((run.seed if run.seed is not None else UNKNOWN_SEED, episodes_to_success(rows, threshold), trained))
     out = []
     for (env, method), v in sorted(groups.items()):
         v.sort(key=lambda sv: sv[0])

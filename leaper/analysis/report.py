@@ -207,9 +207,9 @@ def seed_pair_lines(rows: list[agg.EpisodesToSuccess], threshold: float) -> list
 
     from leaper.stats import paired_seed_comparison
 
-    def by_seed(r: agg.EpisodesToSuccess) -> dict:  # a seed run twice in one cell, or unknown (-1), has no one value to pair
+    def by_seed(r: agg.EpisodesToSuccess) -> dict:  # a seed run twice in one cell, or unknown, has no one value to pair
         n = Counter(r.seeds)
-        return {s: v for s, v in zip(r.seeds, r.per_seed) if n[s] == 1 and s != -1}
+        return {s: v for s, v in zip(r.seeds, r.per_seed) if n[s] == 1 and s != agg.UNKNOWN_SEED}
 
     out = []
     for env in sorted({r.env for r in rows}):
