@@ -136,6 +136,16 @@ def test_report_cli_writes_figures_and_every_run(sweep):
     assert "| env1 | ilqr | 1 | 100 | — | True | False | 0 |" in md  # the evaluation's settings as run, not `${...}`
 
 
+def test_without_rliable_the_report_keeps_the_mean_final_success_and_says_how_to_add_the_iqm(sweep, monkeypatch):
+    """rliable is the optional `analysis` extra: a base install's `leaper report` must still write every table."""
+    with_iqm = compose_report([sweep]).markdown
+    monkeypatch.setitem(sys.modules, "rliable", None)  # `from rliable import ...` now raises ModuleNotFoundError
+    text = compose_report([sweep]).markdown
+    assert "| env1 | QS LeaPER | 2 | 1.00 | 1.00 | [" in with_iqm and "| env1 | QS LeaPER | 2 | 1.00 | — | — |" in text
+    assert "rliable is not installed" in text and "rliable is not installed" not in with_iqm
+    assert text.count("\n| env1 |") == with_iqm.count("\n| env1 |")  # the same rows, only the IQM cells blank
+
+
 def test_report_of_nothing_is_an_error(tmp_path):
     r = subprocess.run([sys.executable, "-m", "leaper.cli.main", "report", str(tmp_path)], capture_output=True, text=True, timeout=60)
     assert r.returncode != 0 and "no run folders" in r.stderr and len(r.stderr.strip().splitlines()) == 1

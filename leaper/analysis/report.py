@@ -368,11 +368,18 @@ def _markdown(runs: list[Run], threshold: float, paths, headline: list[str]) -> 
         lines += ["## Final success of training runs", "",
                   "| env | method | seeds | mean final success | IQM (rliable) | IQM 90 % CI (stratified bootstrap) |",
                   "|---|---|---|---|---|---|"]
-        iqm = agg.iqm_by_method(train)
-        for (env, method), (point, lo, hi) in sorted(iqm.items(), key=lambda kv: (kv[0][0], order_key(kv[0][1]))):
+        try:
+            iqm = agg.iqm_by_method(train)
+        except ModuleNotFoundError:  # rliable is the optional `analysis` extra: without it the table keeps the means
+            iqm = None
+        for env, method in sorted({(r.env, r.method) for r in train}, key=lambda k: (k[0], order_key(k[1]))):
             vals = [agg.final_success(r) for r in train if r.env == env and r.method == method]
-            lines.append(f"| {env} | {method} | {len(vals)} | {np.mean(vals):.2f} | {point:.2f} | [{lo:.2f}, {hi:.2f}] |")
+            point, lo, hi = iqm[(env, method)] if iqm is not None else (None, None, None)
+            cells = f"{point:.2f} | [{lo:.2f}, {hi:.2f}]" if iqm is not None else "— | —"
+            lines.append(f"| {env} | {method} | {len(vals)} | {np.mean(vals):.2f} | {cells} |")
         lines.append("")
+        if iqm is None:
+            lines += ["IQM columns: rliable is not installed; `pip install -c constraints.txt \".[analysis]\"` adds it.", ""]
         lines += paired_lines(train)
     if evals:
         cells = agg.success_table(evals)
