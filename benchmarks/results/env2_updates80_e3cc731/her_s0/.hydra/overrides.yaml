@@ -1,0 +1,7 @@
+- env=env2
+- method=her
+- seed=0
+- train.updates_per_cycle=80
+- train.torch_threads=1
+- env.physics.threads=1
+- progress=false

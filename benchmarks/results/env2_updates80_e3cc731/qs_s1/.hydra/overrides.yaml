@@ -1,0 +1,7 @@
+- env=env2
+- seed=1
+- reset.plan=benchmarks/results/env2_s1/leaper/plan.npz
+- train.updates_per_cycle=80
+- train.torch_threads=1
+- env.physics.threads=1
+- progress=false
