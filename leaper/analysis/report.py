@@ -374,8 +374,7 @@ def _markdown(runs: list[Run], threshold: float, paths, headline: list[str]) -> 
             iqm = None
         for env, method in sorted({(r.env, r.method) for r in train}, key=lambda k: (k[0], order_key(k[1]))):
             vals = [agg.final_success(r) for r in train if r.env == env and r.method == method]
-            point, lo, hi = iqm[(env, method)] if iqm is not None else (None, None, None)
-            cells = f"{point:.2f} | [{lo:.2f}, {hi:.2f}]" if iqm is not None else "— | —"
+            cells = "{:.2f} | [{:.2f}, {:.2f}]".format(*iqm[(env, method)]) if iqm is not None else "— | —"
             lines.append(f"| {env} | {method} | {len(vals)} | {np.mean(vals):.2f} | {cells} |")
         lines.append("")
         if iqm is None:
