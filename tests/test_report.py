@@ -444,12 +444,12 @@ def test_methods_sharing_seeds_are_compared_seed_by_seed_and_a_run_that_never_go
     section = text.split("### Seed by seed: which method got to 80% first")[1].split("##")[0]
     assert [line for line in section.splitlines() if line.startswith("| env1")] == [
         "| env1 | HER | QS LeaPER | 0, 1 | 0 / 2 / 0 | 0.5 | 2.00 |"]
-    # Runs whose configs name no seed (one HER, one QS LeaPER) are not paired with each other.
-    for alpha in (0.0, 0.5):
-        cfg = {"env": {"name": "env1"}, "reset": {"alpha": alpha, "plan": None}, "planner": {"contact": "quasistatic"},
-               "train": {"episodes": 400, "num_envs": 4, "updates_per_cycle": 40, "eval_every": 100}}
-        make_run(sweep / "sweep" / f"no_seed_{alpha}", "train", cfg, {"metrics.csv": metrics_csv([0.9, 0.9, 0.9, 0.9]),
-                                                                        "eval.json": eval_json("env1", "policy", 0.9)})
+    # Runs whose configs name no seed (copies of the sweep's HER and QS LeaPER seed-0 runs) are not paired with each other.
+    for run in ("0_alpha=0.0,seed=0", "2_alpha=0.5,seed=0"):
+        copy = shutil.copytree(sweep / "sweep" / run, sweep / "sweep" / f"no_seed_{run}")
+        cfg = yaml.safe_load((copy / ".hydra" / "config.yaml").read_text())
+        del cfg["seed"]
+        (copy / ".hydra" / "config.yaml").write_text(yaml.safe_dump(cfg))
     assert "| env1 | HER | QS LeaPER | 0, 1 | 0 / 2 / 0 | 0.5 | 2.00 |" in compose_report([sweep]).markdown
     # A second HER run of seed 0 leaves no one HER value for seed 0: it is not paired, and one seed is no comparison.
     shutil.copytree(sweep / "sweep" / "0_alpha=0.0,seed=0", sweep / "sweep" / "again")

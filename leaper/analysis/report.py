@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import re
 import time
+from collections import defaultdict
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -372,8 +373,10 @@ def _markdown(runs: list[Run], threshold: float, paths, headline: list[str]) -> 
             iqm = agg.iqm_by_method(train)
         except ModuleNotFoundError:  # rliable is the optional `analysis` extra: without it the table keeps the means
             iqm = None
-        for env, method in sorted({(r.env, r.method) for r in train}, key=lambda k: (k[0], order_key(k[1]))):
-            vals = [agg.final_success(r) for r in train if r.env == env and r.method == method]
+        finals: dict[tuple[str, str], list[float]] = defaultdict(list)
+        for r in train:
+            finals[(r.env, r.method)].append(agg.final_success(r))
+        for (env, method), vals in sorted(finals.items(), key=lambda kv: (kv[0][0], order_key(kv[0][1]))):
             cells = "{:.2f} | [{:.2f}, {:.2f}]".format(*iqm[(env, method)]) if iqm is not None else "— | —"
             lines.append(f"| {env} | {method} | {len(vals)} | {np.mean(vals):.2f} | {cells} |")
         lines.append("")
