@@ -146,6 +146,24 @@ def test_without_rliable_the_report_keeps_the_mean_final_success_and_says_how_to
     assert text.count("\n| env1 |") == with_iqm.count("\n| env1 |")  # the same rows, only the IQM cells blank
 
 
+
+def test_iqm_is_the_mean_of_the_middle_half_of_the_seeds_final_successes():
+    pytest.importorskip("rliable")
+    iqm = agg.iqm_by_method({("env2", "HER"): [0.0, 0.5, 0.6, 1.0], ("env2", "QS LeaPER"): [0.9] * 4})
+    point, lo, hi = iqm[("env2", "HER")]
+    assert point == pytest.approx(0.55) and lo <= point <= hi  # the lowest and highest quarter (0.0, 1.0) trimmed
+    assert iqm[("env2", "QS LeaPER")] == pytest.approx((0.9, 0.9, 0.9))  # equal seeds: no spread to bootstrap
+
+
+def test_a_broken_rliable_install_is_not_reported_as_a_missing_one(sweep, monkeypatch):
+    """Only rliable itself missing blanks the IQM cells; a dependency of an installed rliable failing must surface."""
+    def broken(*args, **kwargs):
+        raise ModuleNotFoundError("No module named 'arch'", name="arch")
+
+    monkeypatch.setattr(agg, "iqm_by_method", broken)
+    with pytest.raises(ModuleNotFoundError, match="arch"):
+        compose_report([sweep])
+
 def test_report_of_nothing_is_an_error(tmp_path):
     r = subprocess.run([sys.executable, "-m", "leaper.cli.main", "report", str(tmp_path)], capture_output=True, text=True, timeout=60)
     assert r.returncode != 0 and "no run folders" in r.stderr and len(r.stderr.strip().splitlines()) == 1

@@ -160,17 +160,15 @@ def final_success(run: Run) -> float:
     return float(run.json("eval.json")["success_rate"])
 
 
-def iqm_by_method(train_runs: list[Run], reps: int = 2000, seed: int = 0) -> dict[tuple[str, str], tuple[float, float, float]]:
-    """rliable IQM of final success across seeds, with a 90 % stratified-bootstrap interval."""
+def iqm_by_method(finals: dict[tuple[str, str], list[float]], reps: int = 2000, seed: int = 0) -> dict[tuple[str, str], tuple[float, float, float]]:
+    """rliable IQM of each (env, method)'s final successes across seeds (`final_success` per run), with a 90 %
+    stratified-bootstrap interval. Raises ModuleNotFoundError when rliable (the optional `analysis` extra) is missing."""
     from rliable import library as rly
     from rliable import metrics
 
-    groups: dict[tuple[str, str], list[float]] = defaultdict(list)
-    for run in train_runs:
-        groups[(run.env, run.method)].append(final_success(run))
     out = {}
     np.random.seed(seed)  # rliable draws its bootstrap from numpy's global RNG
-    for key, vals in sorted(groups.items()):
+    for key, vals in sorted(finals.items()):
         scores = {key[1]: np.asarray(vals, dtype=float)[:, None]}
         point, interval = rly.get_interval_estimates(
             scores, lambda x: np.array([metrics.aggregate_iqm(x)]), reps=reps, confidence_interval_size=0.90

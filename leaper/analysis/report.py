@@ -369,13 +369,15 @@ def _markdown(runs: list[Run], threshold: float, paths, headline: list[str]) -> 
         lines += ["## Final success of training runs", "",
                   "| env | method | seeds | mean final success | IQM (rliable) | IQM 90 % CI (stratified bootstrap) |",
                   "|---|---|---|---|---|---|"]
-        try:
-            iqm = agg.iqm_by_method(train)
-        except ModuleNotFoundError:  # rliable is the optional `analysis` extra: without it the table keeps the means
-            iqm = None
         finals: dict[tuple[str, str], list[float]] = defaultdict(list)
         for r in train:
             finals[(r.env, r.method)].append(agg.final_success(r))
+        try:
+            iqm = agg.iqm_by_method(finals)
+        except ModuleNotFoundError as e:  # rliable is the optional `analysis` extra: without it the table keeps the means
+            if e.name != "rliable":  # rliable is there but broken (a dependency of its own is missing): say so
+                raise
+            iqm = None
         for (env, method), vals in sorted(finals.items(), key=lambda kv: (kv[0][0], order_key(kv[0][1]))):
             cells = "{:.2f} | [{:.2f}, {:.2f}]".format(*iqm[(env, method)]) if iqm is not None else "— | —"
             lines.append(f"| {env} | {method} | {len(vals)} | {np.mean(vals):.2f} | {cells} |")
