@@ -17,7 +17,8 @@ a cube (against MuJoCo's rim). One JSON object per file on stdout, or a JSON lis
 `--associate MODE` asks which start coordinates and physics draws the episodes of MODE share: per draw (an
 evaluation seed's episode: evaluations of one seed share their draws) the share of the files in which it ended
 in MODE, and per feature Spearman's rho against that share, with Benjamini-Hochberg adjusted p-values over the
-features compared (scipy's `spearmanr`, `false_discovery_control`):
+features compared (scipy's `spearmanr`, `false_discovery_control`), and the share in each quarter of the draws by
+that feature (`share_by_quarter`, lowest values first; `quarter_edges`: the feature where the quarters meet):
 
     python benchmarks/failure_modes.py benchmarks/results/env3_plan_winner_2f5900f/s{0,2}/eval.json --associate stalled_far
 """
@@ -107,6 +108,14 @@ def features(e: dict, friction_names: list[str]) -> dict[str, float]:
     return out
 
 
+def share_by_quarter(share: np.ndarray, feature: np.ndarray) -> dict:
+    """The draws in four quarters by a feature's value, lowest first (ties by draw order): each quarter's mean share of
+    the mode, and the feature's values where the quarters meet. What rho's sign and size mean in the mode's own units."""
+    quarters = np.array_split(np.argsort(feature, kind="stable"), 4)
+    return {"share_by_quarter": [round(float(share[i].mean()), 3) for i in quarters],
+            "quarter_edges": [round(float(feature[i[-1]]), 4) for i in quarters[:-1]]}
+
+
 def associate(evals: list[Path], mode: str, near: float = NEAR, far: float = FAR) -> dict:
     """How often each draw (start state and physics) ended in `mode`, against its features, over `evals`.
 
@@ -135,8 +144,8 @@ def associate(evals: list[Path], mode: str, near: float = NEAR, far: float = FAR
     names = [k for k in rows[0] if np.ptp([r[k] for r in rows]) > 0]
     tests = [spearmanr(share, [r[k] for r in rows]) for k in names]
     q = false_discovery_control([t.pvalue for t in tests])
-    out = [{"feature": k, "rho": float(t.statistic), "p": float(t.pvalue), "p_bh": float(qk)}
-           for k, t, qk in zip(names, tests, q)]
+    out = [{"feature": k, "rho": float(t.statistic), "p": float(t.pvalue), "p_bh": float(qk),
+            **share_by_quarter(share, np.array([r[k] for r in rows]))} for k, t, qk in zip(names, tests, q)]
     result = {"evals": [str(f) for f in evals], "mode": mode, "draws": len(draws), "episodes": sum(len(h) for _, h in draws.values()),
               "draws_ever_in_mode": int((share > 0).sum()), "features": sorted(out, key=lambda r: r["p"])}
     n = len(evals)

@@ -219,6 +219,8 @@ def test_failure_association_counts_each_shared_draw_once(tmp_path):
     top = out["features"][0]
     assert top["feature"] in ("friction.wall0", "start.target.yaw") and top["rho"] > 0.8 and top["p_bh"] < 0.01
     assert {r["feature"] for r in out["features"]} == {"friction.wall0", "start.target.yaw"}  # the constant ones are left out
+    wall = next(r for r in out["features"] if r["feature"] == "friction.wall0")
+    assert wall["share_by_quarter"] == [0.0, 0.0, 1.0, 1.0] and wall["quarter_edges"] == [0.9, 1.4, 1.9]  # 5 draws each
     # the same 10 draws stall in both: 10 draws in neither, 10 in both, where independence expects 5 / 10 / 5
     assert out["draws_by_evals_in_mode"] == [10, 0, 10] and out["expected_if_independent"] == [5.0, 10.0, 5.0]
 
