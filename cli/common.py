@@ -71,12 +71,16 @@ def config_groups_help() -> str:
 
     hydra = GlobalHydra.instance().hydra
     choices = HydraConfig.get().runtime.choices if HydraConfig.initialized() else {}
+    # A group placed at another package is keyed group@package (train's `reset/scene@reset`, the scene's own reset
+    # settings, chosen as ${reset}_${env}): it is listed under that key, the one a command line overrides.
+    keys = {key.split("@")[0]: key for key in choices}
     lines = []
     for group in sorted(hydra.list_all_config_groups()):
-        if group not in choices or group == "hydra" or group.startswith(("hydra/", "common")):
+        key = keys.get(group)
+        if key is None or group == "hydra" or group.startswith(("hydra/", "common")):
             continue
         options = group_choices(sorted(hydra.config_loader.get_group_options(group)))
-        lines.append(f"{group}: " + ", ".join(o + ("*" if choices.get(group) == o else "") for o in options))
+        lines.append(f"{key}: " + ", ".join(o + ("*" if choices.get(key) == o else "") for o in options))
     return "\n".join(lines)
 
 

@@ -44,6 +44,10 @@ def test_command_help_marks_the_chosen_options_and_lists_a_users_scenes(tmp_path
     groups = dict(ln.split(": ", 1) for ln in r.stdout.split("== Config ==")[0].splitlines() if ": " in ln)
     assert groups["env"].split(", ") == ["cartpole", "env1", "env2*", "env3", "mine"]
     assert groups["method"] == "her*, qs_leaper, weld_leaper" and groups["reset"] == "her*, leaper"
+    assert groups["reset/scene@reset"] == "leaper_env2"  # a scene's own LeaPER reset settings: not HER's
+    r = run(["train", "env=env2", "--help"], tmp_path)
+    groups = dict(ln.split(": ", 1) for ln in r.stdout.split("== Config ==")[0].splitlines() if ": " in ln)
+    assert groups["reset/scene@reset"] == "leaper_env2*"  # LeaPER on Env 2 takes Env 2's alpha 0.2
 
 
 @pytest.mark.parametrize(
