@@ -1,0 +1,6 @@
+- env=env2
+- controller=policy
+- checkpoint=policies/env2.pt
+- eval.randomise=false
+- env.physics.threads=1
+- progress=false
