@@ -19,11 +19,13 @@ def check_plan(path: str, env: EnvConfig) -> None:
 
 
 def check_checkpoint(path: str | None, env: EnvConfig) -> None:
-    """A policy checkpoint (a run folder or a .pt file): readable, and trained on this scene."""
+    """A policy checkpoint (a run folder or a .pt file): readable, trained on this scene, with its observation."""
     if path is None:
         return
-    from leaper.learning.checkpoint import check_scene, read_checkpoint
+    from leaper.learning.checkpoint import check_observation, check_scene, read_checkpoint
     from leaper.learning.policy import checkpoint_file
 
     file = checkpoint_file(path)
-    check_scene(read_checkpoint(file, mmap=True), Scene.from_config(env), Path(file))
+    ckpt = read_checkpoint(file, mmap=True)
+    check_scene(ckpt, Scene.from_config(env), Path(file))
+    check_observation(ckpt, env.obs_velocities, Path(file))

@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 
 LEAPER = [str(Path(sys.executable).with_name("leaper"))]  # the console script this environment installed
+REPO = Path(__file__).resolve().parents[1]
 
 
 def run(args, cwd, timeout=120):
@@ -84,6 +85,8 @@ def test_command_help_marks_the_chosen_options_and_lists_a_users_scenes(tmp_path
         (["train", "train.resume=true"], "train.resume=true needs hydra.run.dir=<the run folder to continue>"),
         (["plan", "--config-dir", "/no/such/folder", "env=mine"], "--config-dir /no/such/folder: no such folder"),
         (["train", "env.cubes.others=[[0.39,0.38,zero],[0.61,0.47,-0.2]]"], "env.cubes.others[0]: expected numbers, got [0.39, 0.38, 'zero']"),
+        (["eval", "env=env2", "controller=policy", f"checkpoint={REPO / 'policies' / 'env2.pt'}", "env.obs_velocities=true"],
+         "was trained with env.obs_velocities=false (16-d observations); pass env.obs_velocities=false"),
     ],
 )
 def test_bad_input_fails_in_one_line_without_a_run_folder(tmp_path, args, expected):

@@ -141,6 +141,28 @@ def test_observation_noise_only_on_observations(scene1):
     np.testing.assert_allclose(obs["achieved_goal"][0], scene1.x_I[TARGET, :2], atol=1e-6)
 
 
+def test_observed_velocities_are_the_bodies_se2_velocities(scene1):
+    """env.obs_velocities (beyond the paper): the paper's 16 numbers first, unchanged, then (vx, vy, wz) per body."""
+    poses = RearrangementEnv(scene1, num_envs=1, seed=0, randomise=False)
+    env = RearrangementEnv(scene1, num_envs=1, seed=0, randomise=False, obs_velocities=True)
+    assert (poses.obs_dim, env.obs_dim) == (16, 28)
+    obs, obs16 = env.reset(states=scene1.x_I[None]), poses.reset(states=scene1.x_I[None])
+    assert obs["observation"].shape == (1, 28) and np.all(obs["observation"][0, 16:] == 0)  # a reset is at rest
+    before = env.get_states()[0]
+    step, step16 = push(env, 8, [0.0, 0.25, 0.0]), push(poses, 8, [0.0, 0.25, 0.0])  # contact after ~0.3 s: pushing
+    np.testing.assert_array_equal(step.obs[:, :16], step16.obs)
+    v = step.obs[0, 16:].reshape(4, 3)
+    assert v[HAND, 1] == pytest.approx(0.25, abs=0.02) and abs(v[HAND, 0]) < 0.02  # the velocity servo tracks
+    assert v[TARGET, 1] > 0.1 and abs(v[CUBE2]).max() < 1e-3  # the pushed target moves, an untouched cube does not
+    prev = env.get_states()[0]
+    now = push(env, 1, [0.0, 0.25, 0.0])
+    moved = (env.get_states()[0] - prev)[TARGET, :2] / scene1.control_dt  # over the next step: close to what was seen
+    assert now.obs[0, 16:].reshape(4, 3)[TARGET, 1] == pytest.approx(moved[1], rel=0.3)
+    assert env.get_states()[0][TARGET, 1] > before[TARGET, 1]
+    rest = push(env, 8, [0.0, 0.0, 0.0])
+    assert np.abs(rest.obs[0, 16:]).max() < 0.01  # released: friction stops every body, and the observation says so
+
+
 def test_threaded_stepping_equals_serial(scene1):
     states = scene1.sample_start(np.random.default_rng(0), 4)
     runs = []

@@ -64,3 +64,23 @@ def test_wilson_interval():
     assert lo == pytest.approx(0.4189, abs=1e-3) and hi == pytest.approx(0.5811, abs=1e-3)
     with pytest.raises(ValueError):
         wilson_interval(3, 2)
+
+
+def test_a_policy_trained_with_velocities_is_evaluated_with_them(tmp_path):
+    """env.obs_velocities end to end: the 28-d observation trains, its policy.pt says so, eval runs it with the flag
+    and refuses it, in one line and before any run folder, without."""
+    from tests.test_user_scene import TINY, leaper, one_line_error
+
+    run = tmp_path / "train"
+    r = leaper(["train", "reset=her", "env.obs_velocities=true", *TINY, f"hydra.run.dir={run}"], tmp_path)
+    assert r.returncode == 0, r.stderr
+    policy = load_policy(run / "policy.pt")
+    assert policy.obs_dim == 28 and policy.meta["obs_velocities"] is True
+    r = leaper(["eval", "controller=policy", f"checkpoint={run / 'policy.pt'}", "env.obs_velocities=true",
+                "eval.episodes=2", "eval.num_envs=2", "progress=false", f"hydra.run.dir={tmp_path / 'eval'}"], tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "eval" / "eval.json").is_file()
+    r = leaper(["eval", "controller=policy", f"checkpoint={run / 'policy.pt'}", "eval.episodes=2",
+                f"hydra.run.dir={tmp_path / 'refused'}"], tmp_path)
+    assert "trained with env.obs_velocities=true (28-d observations); pass env.obs_velocities=true" in one_line_error(r)
+    assert not (tmp_path / "refused").exists()

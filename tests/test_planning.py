@@ -143,13 +143,13 @@ def test_shortcut_removes_a_transit_detour_and_keeps_the_pushes(scenes):
 
 
 def test_the_cache_key_is_the_scene_as_the_planner_sees_it_and_the_planner_config():
-    """Simulator settings (threads, randomisation, observation noise, start noise, horizon) do not replan."""
+    """Simulator settings (threads, randomisation, observation noise and velocities, start noise, horizon) do not replan."""
     from leaper.planning.cache import cache_key
 
     cfg = PlannerConfig()
     base = cache_key(load_scene("env1"), cfg, 0)
     for same in (["env.physics.threads=1"], ["env.randomisation.enabled=false"], ["env.obs_noise.enabled=true"],
-                 ["env.start_noise.position=0.03"], ["env.horizon=60"]):
+                 ["env.obs_velocities=true"], ["env.start_noise.position=0.03"], ["env.horizon=60"]):
         assert cache_key(load_scene("env1", same), cfg, 0) == base, same
     assert cache_key(load_scene("env1", ["env.goal.position=[0.5,0.55]"]), cfg, 0) != base
     assert cache_key(load_scene("env1"), replace(cfg, clearance=0.0), 0) != base

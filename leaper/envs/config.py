@@ -113,6 +113,10 @@ class EnvConfig:
     physics: PhysicsConfig = field(default_factory=PhysicsConfig)
     randomisation: RandomisationConfig = field(default_factory=RandomisationConfig)
     obs_noise: ObsNoiseConfig = field(default_factory=ObsNoiseConfig)
+    # Beyond the paper (its observation is the 16-d poses): true adds every body's velocity (vx, vy, wz; world frame,
+    # noise-free) for a 28-d observation, so a policy can see a cube still sliding. A policy is trained and evaluated
+    # with one setting: `leaper eval` refuses a checkpoint of the other.
+    obs_velocities: bool = False
 
     def validate(self) -> "EnvConfig":
         t = self.table

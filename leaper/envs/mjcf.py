@@ -153,6 +153,8 @@ class ModelLayout:
         self.hand_qpos = np.array([model.jnt_qposadr[model.joint(f"hand_{j}").id] for j in ("x", "y", "yaw")])
         self.cube_qpos = [int(model.jnt_qposadr[model.joint(f"{n}_free").id]) for n in BODIES[1:]]
         self.cube_bodies = [model.body(n).id for n in BODIES[1:]]
+        self.hand_dof = np.array([model.jnt_dofadr[model.joint(f"hand_{j}").id] for j in ("x", "y", "yaw")])
+        self.cube_dof = [int(model.jnt_dofadr[model.joint(f"{n}_free").id]) for n in BODIES[1:]]
         self.nq, self.nv = model.nq, model.nv
 
     def read_states(self, qpos: np.ndarray) -> np.ndarray:
@@ -165,6 +167,16 @@ class ModelLayout:
             out[..., k, 0] = qpos[..., a]
             out[..., k, 1] = qpos[..., a + 1]
             out[..., k, 2] = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+        return out
+
+    def read_velocities(self, qvel: np.ndarray) -> np.ndarray:
+        """SE(2) velocities [..., 4, 3] (vx, vy, wz) from qvel [..., nv]: a free joint's linear velocity is in the world
+        frame and its angular velocity in the body's, whose z is the world's for a cube flat on the table."""
+        qvel = np.asarray(qvel)
+        out = np.empty(qvel.shape[:-1] + (len(BODIES), 3))
+        out[..., HAND, :] = qvel[..., self.hand_dof]
+        for k, a in enumerate(self.cube_dof, start=1):
+            out[..., k, :] = qvel[..., [a, a + 1, a + 5]]
         return out
 
     def write_state(self, qpos: np.ndarray, state: np.ndarray, cube_size: float) -> None:

@@ -1,6 +1,7 @@
 """The rearrangement environment in MuJoCo, batched over `num_envs` independent worlds.
 
-Observation (16-d): (x, y, sin yaw, cos yaw) of hand, target, cube 2, cube 3 in the world frame;
+Observation (16-d): (x, y, sin yaw, cos yaw) of hand, target, cube 2, cube 3 in the world frame (with
+`env.obs_velocities`, beyond the paper, 28-d: then each body's (vx, vy, wz), in the same order);
 achieved goal = the target's (x, y); desired goal = the goal's (x, y). Action = the hand's SE(2)
 velocity (vx, vy, wz) in the world frame, clipped to the action limits, held for one 0.1 s control
 step. Reward 0 inside the goal disc, -1 outside; success = in the disc at the episode's last step.
@@ -112,6 +113,7 @@ class RearrangementEnv:
         randomise: bool | None = None,
         obs_noise: bool | None = None,
         threads: int | None = None,
+        obs_velocities: bool | None = None,
     ):
         self.scene = scene
         cfg = scene.config
@@ -120,6 +122,8 @@ class RearrangementEnv:
         self.action_high = scene.action_limits.astype(np.float32)
         self.randomise = cfg.randomisation.enabled if randomise is None else bool(randomise)
         self.obs_noise = cfg.obs_noise.enabled if obs_noise is None else bool(obs_noise)
+        self.obs_velocities = cfg.obs_velocities if obs_velocities is None else bool(obs_velocities)
+        self.obs_dim = (4 + 3 * self.obs_velocities) * len(BODIES)
         self.nominal = build_model(scene)
         self.layout = ModelLayout(self.nominal)
         self.substeps = int(round(scene.control_dt / cfg.physics.timestep))
@@ -139,6 +143,7 @@ class RearrangementEnv:
         self._chunks = [c for c in np.array_split(np.arange(self.num_envs), n_threads) if len(c)]
         self._pool = ThreadPoolExecutor(n_threads) if n_threads > 1 else None
         self._qpos = np.zeros((self.num_envs, self.nominal.nq))
+        self._qvel = np.zeros((self.num_envs, self.nominal.nv))
 
     # --- GoalEnv --------------------------------------------------------------------------
     def sample_start(self, rng: np.random.Generator, n: int) -> np.ndarray:
@@ -164,6 +169,7 @@ class RearrangementEnv:
             self.layout.write_state(d.qpos, s, self.scene.cube_size)
             mujoco.mj_forward(m, d)
             self._qpos[i] = d.qpos
+            self._qvel[i] = d.qvel
             self._warn0[i] = 0
         self.t[idx] = 0
         self.faulted[idx] = False
@@ -200,6 +206,7 @@ class RearrangementEnv:
             d.ctrl[:] = action[i]
             mujoco.mj_step(m, d, nstep=self.substeps)
             self._qpos[i] = d.qpos
+            self._qvel[i] = d.qvel
 
     def get_states(self) -> np.ndarray:
         return self.layout.read_states(self._qpos)
@@ -211,8 +218,12 @@ class RearrangementEnv:
             n = self.scene.config.obs_noise
             scale = np.array([n.position, n.position, n.yaw])
             noisy = states + self.rng.uniform(-1.0, 1.0, size=states.shape) * scale
+        obs = observation(noisy)
+        if self.obs_velocities:
+            velocities = self.layout.read_velocities(self._qvel).reshape(self.num_envs, -1)
+            obs = np.concatenate([obs, velocities.astype(np.float32)], axis=1)
         return {
-            "observation": observation(noisy),
+            "observation": obs,
             "achieved_goal": states[:, TARGET, :2].astype(np.float32),
             "desired_goal": self.goal.copy(),
         }

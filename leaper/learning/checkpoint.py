@@ -102,6 +102,15 @@ def check_scene(ckpt: dict[str, Any], scene, path: Path) -> None:
                             f"{scene.hash}): the scene file changed since; train on this scene or restore its file")
 
 
+def check_observation(ckpt: dict[str, Any], obs_velocities: bool, path: Path) -> None:
+    """Refuse, in one line, a policy trained with the other observation (`env.obs_velocities`: 28-d against 16-d);
+    checkpoints from before the option have the paper's 16-d poses."""
+    trained = bool((ckpt.get("meta") or {}).get("obs_velocities", False))
+    if trained != bool(obs_velocities):
+        raise ArtifactError(f"checkpoint {path} was trained with env.obs_velocities={str(trained).lower()} "
+                            f"({28 if trained else 16}-d observations); pass env.obs_velocities={str(trained).lower()}")
+
+
 def check_compatible(ckpt: dict, expected: dict[str, Any], path: Path) -> None:
     """Refuse a checkpoint whose env or network shape differs from the run that loads it."""
     meta = ckpt.get("meta", {})

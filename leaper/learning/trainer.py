@@ -66,7 +66,8 @@ class Trainer:
         self.meta = {
             "dims": [env.obs_dim, env.goal_dim, env.action_dim], "hidden": agent_cfg.hidden, "layers": agent_cfg.layers,
             "norm_clip": agent_cfg.norm_clip, "action_high": [float(a) for a in np.asarray(env.action_high)],
-            "horizon": env.horizon, "gamma": self.agent.gamma, "seed": seed, "agent": asdict(agent_cfg), **(meta or {}),
+            "horizon": env.horizon, "gamma": self.agent.gamma, "seed": seed, "agent": asdict(agent_cfg),
+            "obs_velocities": bool(getattr(env, "obs_velocities", False)), **(meta or {}),
         }
         self.counters = {"episodes": 0, "env_steps": 0, "updates": 0, "cycles": 0, "wall_s": 0.0, "next_eval": 0, "collect_s": 0.0, "update_s": 0.0,
                          "next_checkpoint": train_cfg.checkpoint_every}

@@ -210,9 +210,9 @@ def _search_in_child(scene: Scene, cfg: PlannerConfig, seed: int, progress: Prog
         proc.stdout.close()
 
 
-# Env settings the planner never reads: MuJoCo's model settings, its randomisation and observation
-# noise, the test-time start noise and the episode length. Changing them must not replan.
-SIMULATOR_KEYS = ("physics", "randomisation", "obs_noise", "start_noise", "horizon")
+# Env settings the planner never reads: MuJoCo's model settings, its randomisation, the observation's
+# noise and velocities, the test-time start noise and the episode length. Changing them must not replan.
+SIMULATOR_KEYS = ("physics", "randomisation", "obs_noise", "obs_velocities", "start_noise", "horizon")
 
 
 def config_digest(scene: Scene, cfg: PlannerConfig, seed: int, code_version: str) -> str:
