@@ -16,20 +16,25 @@ from tests.conftest import load_scene
 
 POLICIES = Path(__file__).resolve().parents[1] / "policies"
 RESULTS = Path(__file__).resolve().parents[1] / "benchmarks" / "results"
-# (file, env, the eval.json of the training run's final evaluation: 100 episodes, eval seed 1000, randomised physics, from S)
-SHIPPED = [("env1.pt", "env1", RESULTS / "env1_s0" / "leaper" / "eval.json"),
-           ("env2.pt", "env2", RESULTS / "env2_alpha_c14d5bd" / "alpha0.2_s0" / "eval.json"),
-           ("env3.pt", "env3", RESULTS / "env3_s0" / "leaper" / "eval.json")]
+# (file, env, the eval.json of the training run's final evaluation: 100 episodes, eval seed 1000, randomised physics, from S,
+#  at least how many of its episodes must end as recorded, and the bound on the median final-distance difference in m)
+# Env 3's episodes are 150 steps against 50, so a rounding difference has three times as long to grow: its policy,
+# trained on an AMD EPYC VM, re-run on an Intel Xeon VM ends 91 episodes as recorded with a median difference of 4.5 mm,
+# where the same policy with its actions 5 % too large ends 75 as recorded, 16.8 mm apart; its bounds sit between.
+SHIPPED = [("env1.pt", "env1", RESULTS / "env1_s0" / "leaper" / "eval.json", 90, 1e-4),
+           ("env2.pt", "env2", RESULTS / "env2_alpha_c14d5bd" / "alpha0.2_s0" / "eval.json", 90, 1e-4),
+           ("env3.pt", "env3", RESULTS / "env3_s0" / "leaper" / "eval.json", 85, 1e-2)]
 
 
-@pytest.mark.parametrize("name,env,recorded", SHIPPED)
-def test_a_shipped_policy_repeats_its_final_evaluation(name, env, recorded):
+@pytest.mark.parametrize("name,env,recorded,agree,median_m", SHIPPED)
+def test_a_shipped_policy_repeats_its_final_evaluation(name, env, recorded, agree, median_m):
     """Episode for episode, to floating-point differences between CPUs: on the CPU that trained a policy its evaluation
     repeats bit for bit, but on another (an AMD EPYC against an Intel Xeon VM) torch's and libm's kernels round
-    differently and a few chaotic episodes end the other way (Env 1: 99 of 100 episodes end as recorded, success 0.90
-    against 0.91; the earlier Env 2 policy 94). So: most episodes end as recorded, and the median episode ends
-    within 0.1 mm of where it did (seen: under a micrometre). A broken policy, normaliser or scene agrees with neither (a policy
-    that fails everything would still match Env 2's 11 recorded failures, far below 90)."""
+    differently and a few chaotic episodes end the other way (Env 2's policy on the Xeon: 97 of 100 as recorded, median
+    final-distance difference 0.1 micrometre; Env 3's: 91, 4.5 mm). So: most episodes end as recorded, and the median
+    episode ends close to where it did (0.1 mm; 1 cm for Env 3's three-times-longer episodes). A broken policy,
+    normaliser or scene agrees with neither (a policy that fails everything would still match Env 2's 11 recorded
+    failures, far below 90; actions 5 % too large give Env 1 74 and 8 mm, Env 3 75 and 16.8 mm)."""
     path = POLICIES / name
     assert path.stat().st_size < 2_000_000  # a policy file, not a training checkpoint
     controller = PolicyController(path)
@@ -42,12 +47,12 @@ def test_a_shipped_policy_repeats_its_final_evaluation(name, env, recorded):
     result = evaluate(run, controller, want["episodes"], want["seed"])
     got, recorded_episodes = result.to_json()["per_episode"], want["per_episode"]
     assert len(got) == len(recorded_episodes) == 100
-    assert sum(g["success"] == r["success"] for g, r in zip(got, recorded_episodes)) >= 90
-    assert np.median([abs(g["final_distance"] - r["final_distance"]) for g, r in zip(got, recorded_episodes)]) < 1e-4
+    assert sum(g["success"] == r["success"] for g, r in zip(got, recorded_episodes)) >= agree
+    assert np.median([abs(g["final_distance"] - r["final_distance"]) for g, r in zip(got, recorded_episodes)]) < median_m
 
 
 def test_every_shipped_policy_is_tested_and_documented():
     files = sorted(p.name for p in POLICIES.glob("*.pt"))
-    assert files == sorted(name for name, _, _ in SHIPPED)
+    assert files == sorted(entry[0] for entry in SHIPPED)
     readme = (POLICIES / "README.md").read_text()
     assert all(f"policies/{name}" in readme for name in files)
