@@ -1,0 +1,7 @@
+- env=env2
+- seed=3
+- reset.plan=/work/main/benchmarks/results/env2_s3/leaper/plan.npz
+- env.obs_velocities=true
+- train.torch_threads=1
+- env.physics.threads=1
+- progress=false
