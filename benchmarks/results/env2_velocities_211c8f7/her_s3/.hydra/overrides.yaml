@@ -1,0 +1,7 @@
+- env=env2
+- method=her
+- seed=3
+- env.obs_velocities=true
+- train.torch_threads=1
+- env.physics.threads=1
+- progress=false
