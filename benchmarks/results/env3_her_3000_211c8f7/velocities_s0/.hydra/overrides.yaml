@@ -1,0 +1,8 @@
+- env=env3
+- reset=her
+- seed=0
+- train.episodes=3000
+- env.obs_velocities=true
+- train.torch_threads=1
+- env.physics.threads=1
+- progress=false
