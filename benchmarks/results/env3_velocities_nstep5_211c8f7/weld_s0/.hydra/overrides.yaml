@@ -1,0 +1,9 @@
+- env=env3
+- seed=0
+- planner.contact=weld
+- reset.plan=benchmarks/results/env3_s0/weld/plan.npz
+- agent.n_step=5
+- env.obs_velocities=true
+- train.torch_threads=1
+- env.physics.threads=1
+- progress=false
