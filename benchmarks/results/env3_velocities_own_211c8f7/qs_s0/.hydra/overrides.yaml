@@ -1,0 +1,8 @@
+- env=env3
+- seed=0
+- reset.plan=/work/main/benchmarks/results/env3_s0/leaper/plan.npz
+- agent.n_step=5
+- env.obs_velocities=true
+- train.torch_threads=1
+- env.physics.threads=1
+- progress=false

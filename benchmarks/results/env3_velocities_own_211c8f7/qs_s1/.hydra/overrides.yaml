@@ -1,0 +1,8 @@
+- env=env3
+- seed=1
+- reset.plan=/work/main/benchmarks/results/env3_s1/leaper/plan.npz
+- agent.n_step=5
+- env.obs_velocities=true
+- train.torch_threads=1
+- env.physics.threads=1
+- progress=false

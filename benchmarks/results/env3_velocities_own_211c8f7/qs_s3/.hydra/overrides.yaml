@@ -1,0 +1,8 @@
+- env=env3
+- seed=3
+- reset.plan=/work/runs-211c8f7/outputs/e3plan_s3/plan.npz
+- agent.n_step=5
+- env.obs_velocities=true
+- train.torch_threads=1
+- env.physics.threads=1
+- progress=false
