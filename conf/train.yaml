@@ -9,6 +9,7 @@ defaults:
   - agent: ddpg_her        # learner hyperparameters
   - method: null           # method=her|qs_leaper|weld_leaper: the paper's three methods as one choice (conf/method/)
   - optional reset/scene@reset: ${reset}_${env}  # a scene's own reset settings (conf/reset/scene/): Env 2's LeaPER alpha 0.2
+  - optional agent/scene@agent: ${env}  # a scene's own learner settings, every method (conf/agent/scene/): Env 3's n_step 5
   - _self_
 hydra:
   job:

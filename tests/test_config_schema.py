@@ -38,7 +38,7 @@ def test_each_group_option_extends_its_groups_schema(option):
 
 
 def test_the_scenes_set_only_what_is_their_own_and_the_rest_comes_from_the_base_scene():
-    own = {"name", "cubes", "walls", "goal", "horizon"}
+    own = {"name", "cubes", "walls", "goal", "horizon", "obs_velocities"}  # the layout, and what its learner observes (Env 3)
     for env in ("env1", "env2", "env3"):
         text = yaml.safe_load((CONF / "env" / f"{env}.yaml").read_text())
         assert set(text) - {"defaults"} <= own, env
@@ -147,4 +147,28 @@ def test_a_scene_may_set_leapers_reset_settings_and_her_and_the_command_line_are
     assert alpha(*mine, "method=her") == 0.0
     (tmp_path / "reset" / "scene" / "leaper_mine.yaml").write_text("alpah: 0.3\n")  # a typo is refused, naming the key
     with pytest.raises(ConfigError, match="alpah"):
+        typed_jobs("train", TrainCommand, mine)
+
+
+def test_env3_learns_with_velocities_and_five_step_returns_for_every_method_and_a_scene_may_set_its_learner(tmp_path):
+    """Env 3's scene observes velocities (env.obs_velocities) and conf/agent/scene/env3.yaml gives its critic 5-step
+    returns, for HER as for LeaPER (the measured Env 3 defaults: docs/results.md); Env 1 and Env 2 keep the paper's
+    16-d one-step learner; the command line wins; a user's scene may bring agent/scene/<name>.yaml, checked by the schema."""
+    from leaper.cli.common import typed_jobs
+
+    learner = lambda *argv: [(j.agent.n_step, j.env.obs_velocities) for j in typed_jobs("train", TrainCommand, list(argv))]  # noqa: E731
+    assert [learner(f"env={e}")[0] for e in ("env1", "env2", "env3")] == [(1, False), (1, False), (5, True)]
+    assert learner("-m", "env=env3", "method=her,qs_leaper,weld_leaper") == [(5, True)] * 3
+    assert learner("env=env3", "agent.n_step=1", "env.obs_velocities=false") == [(1, False)]  # the paper's learner
+    assert learner("-m", "env=env1,env3") == [(1, False), (5, True)]
+    from tests.scene_files import write_scene
+
+    write_scene(tmp_path, "mine")
+    mine = ["--config-dir", str(tmp_path), "env=mine"]
+    assert learner(*mine) == [(1, False)]
+    (tmp_path / "agent" / "scene").mkdir(parents=True)
+    (tmp_path / "agent" / "scene" / "mine.yaml").write_text("n_step: 3\n")
+    assert learner(*mine) == learner(*mine, "method=her") == [(3, False)]
+    (tmp_path / "agent" / "scene" / "mine.yaml").write_text("n_stpe: 3\n")  # a typo is refused, naming the key
+    with pytest.raises(ConfigError, match="n_stpe"):
         typed_jobs("train", TrainCommand, mine)

@@ -16,15 +16,19 @@ from leaper.planning.plan import Plan
 from tests.scene_files import write_scene
 
 
-@pytest.mark.parametrize("env_id", ["leaper/Env1-v0", "leaper/Env2-v0", "leaper/Env3-v0"])
-def test_registered_envs_pass_the_env_checker(env_id):
-    env = gymnasium.make(env_id)
+@pytest.mark.parametrize("env_id, obs_dim", [("leaper/Env1-v0", 16), ("leaper/Env2-v0", 16), ("leaper/Env3-v0", 28),
+                                             ("leaper/Env3-v0 16-d", 16)])
+def test_registered_envs_pass_the_env_checker(env_id, obs_dim):
+    """The scene's own observation: the paper's 16-d poses, and Env 3's velocities as well (28-d, its scene's default),
+    which an override turns off."""
+    overrides = ["env.obs_velocities=false"] if env_id.endswith("16-d") else []
+    env = gymnasium.make(env_id.split()[0], overrides=overrides)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")  # advice only: unbounded observations, actions in physical units
         check_env(env.unwrapped, skip_render_check=True)
     spaces = env.observation_space.spaces
     assert set(spaces) == {"observation", "achieved_goal", "desired_goal"}
-    assert spaces["observation"].shape == (16,) and spaces["desired_goal"].shape == (2,)
+    assert spaces["observation"].shape == (obs_dim,) and spaces["desired_goal"].shape == (2,)
     np.testing.assert_allclose(env.action_space.high, [0.25, 0.25, 2.5])
     env.close()
 

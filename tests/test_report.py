@@ -131,7 +131,7 @@ def test_report_cli_writes_figures_and_every_run(sweep):
     assert "plans/3" not in md.split("## Incomplete runs")[1].split("## Runs")[0]
     assert "| env1 | HER | 2 | 1 | 400 |" in md and "400 (seed 0), not reached (seed 1) |" in md  # seed order, not sorted values
     # every aggregate states what it is made of: seeds, budget, schedule, evaluation protocol, wall time, machine
-    assert "| env1 | QS LeaPER | 0, 1 | 400 | 4 x 40 | 100 / 20 | 100 | 1.5 (1.0-2.0) |" in md
+    assert "| env1 | QS LeaPER | 0, 1 | 400 | 0.5 | 1-step, 16-d | 4 x 40 | 100 / 20 | 100 | 1.5 (1.0-2.0) |" in md
     assert "box (2 CPUs, x86_64)" in md and "not recorded for" in md
     assert "| env1 | ilqr | 1 | 100 | — | True | False | 0 |" in md  # the evaluation's settings as run, not `${...}`
 
@@ -210,7 +210,7 @@ def test_a_resumed_run_is_reported_with_the_episodes_and_training_time_it_really
     (tmp_path / "run" / ".hydra" / "resume-1").mkdir()
     (tmp_path / "run" / ".hydra" / "resume-1" / "overrides.yaml").write_text(yaml.safe_dump(["train.resume=true", "train.episodes=200"]))
     text = build_report([tmp_path], tmp_path / "report")[0].read_text()
-    assert "| env1 | QS LeaPER | 0 | 200 | 2 x 40 | 100 / 20 | 100 | 20.0 (20.0-20.0) |" in text
+    assert "| env1 | QS LeaPER | 0 | 200 | 0.5 | 1-step, 16-d | 2 x 40 | 100 / 20 | 100 | 20.0 (20.0-20.0) |" in text
     assert "`leaper train seed=0; then leaper train train.resume=true train.episodes=200` |" in text  # how to repeat it
 
 
@@ -295,6 +295,21 @@ def test_a_run_that_sets_a_key_older_runs_lack_is_told_apart_from_them(tmp_path)
     her("new_n3", n_step=3)
     methods = {r.path.name: r.method for r in find_runs([tmp_path])}
     assert methods == {"old": "HER", "new_default": "HER", "new_n3": "HER [agent.n_step=3]"}
+
+
+def test_the_settings_table_names_each_envs_learner_so_a_scenes_own_learner_is_visible(tmp_path):
+    """Env 3's scene trains with 5-step returns and velocities, the other envs with the paper's learner: one headline table
+    holds both, so the settings table says per env which (runs from before the keys existed are the paper's)."""
+    from leaper.analysis.report import settings_lines
+
+    def run(name, env, agent, obs_velocities):
+        cfg = {"env": {"name": env, **obs_velocities}, "reset": {"alpha": 0.0}, "seed": 0, "agent": agent}
+        make_run(tmp_path / name, "train", cfg, {"metrics.csv": metrics_csv([0.5]), "eval.json": eval_json(env, "policy", 0.5)})
+
+    run("old", "env1", {"action_l2": 0.05}, {})
+    run("env3", "env3", {"n_step": 5}, {"obs_velocities": True})
+    rows = {ln.split(" | ")[0]: ln for ln in settings_lines(find_runs([tmp_path]), []) if ln.startswith("| env")}
+    assert " | 0.0 | 1-step, 16-d | " in rows["| env1"] and " | 0.0 | 5-step, 28-d | " in rows["| env3"]
 
 
 def test_into_refuses_before_writing_when_there_is_no_table_or_a_file_cannot_be_written(sweep, tmp_path):

@@ -19,3 +19,9 @@ walls:                     # immovable obstacles [centre_x, centre_y, size_x, si
 goal:
   position: [0.5, 0.64]    # x_G of the target, behind the wall
 horizon: 150               # control steps per episode (the base scene's 50 are too few for the detour)
+# Beyond the paper (its observation is the 16-d poses): Env 3 observes every body's velocity as well (28-d), and its
+# critic learns from 5-step returns (conf/agent/scene/env3.yaml), for every method. With both, 5000 episodes, seeds 0-2
+# (docs/results.md, "Env 3 with velocities"): HER 0.94 / 0.94 / 0.56 from S, QS LeaPER on its own plans 0.83 / 0.47 /
+# 0.14, Weld LeaPER 0.00 / 0.65 / 0.01; with neither (the paper's settings) 0.00 / 0.00 / 0.00, 0.50 / 0.00 / 0.00 and
+# 0.00 / 0.00 / 0.00. `env.obs_velocities=false agent.n_step=1` is the paper's learner (and evaluates its policies).
+obs_velocities: true

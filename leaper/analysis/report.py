@@ -235,6 +235,13 @@ def seed_pair_lines(rows: list[agg.EpisodesToSuccess], threshold: float) -> list
             "|---|---|---|---|---|---|---|", *out, ""]
 
 
+def _learner(run: Run) -> str:
+    """The critic's target and the observation: `1-step, 16-d` is the paper's learner (keys older runs lack are its values);
+    a scene may set its own (Env 3: `5-step, 28-d`), so the settings table names it per env."""
+    agent, env = run.config.get("agent", {}), run.config.get("env", {})
+    return f"{agent.get('n_step', 1)}-step, {28 if env.get('obs_velocities') else 16}-d"
+
+
 def settings_lines(train: list[Run], evals: list[Run]) -> list[str]:
     """What the aggregates are made of: budgets, schedules, evaluation protocol, seeds, wall times.
 
@@ -244,8 +251,8 @@ def settings_lines(train: list[Run], evals: list[Run]) -> list[str]:
     lines: list[str] = []
     if train:
         lines += ["## Settings of the training runs", "",
-                  "| env | method | seeds | episodes | envs x updates per cycle | eval every / episodes | final eval episodes | "
-                  "wall time per run, min (median, range) |", "|---|---|---|---|---|---|---|---|"]
+                  "| env | method | seeds | episodes | alpha | learner | envs x updates per cycle | eval every / episodes | "
+                  "final eval episodes | wall time per run, min (median, range) |", "|---|---|---|---|---|---|---|---|---|---|"]
         groups: dict[tuple[str, str], list[Run]] = {}
         for r in train:
             groups.setdefault((r.env, r.method), []).append(r)
@@ -253,8 +260,10 @@ def settings_lines(train: list[Run], evals: list[Run]) -> list[str]:
             t = [r.config.get("train", {}) for r in rs]
             schedule = _distinct(f"{c.get('num_envs')} x {c.get('updates_per_cycle')}" for c in t)
             evaluation = _distinct(f"{c.get('eval_every')} / {c.get('eval_episodes')}" for c in t)
-            lines.append(f"| {env} | {method} | {_distinct(r.seed for r in rs)} | {_distinct(_trained(r) for r in rs)} | "
-                         f"{schedule} | {evaluation} | {_distinct(c.get('final_eval_episodes') for c in t)} | {_minutes(rs)} |")
+            alpha = _distinct(r.config.get("reset", {}).get("alpha", "?") for r in rs)
+            lines.append(f"| {env} | {method} | {_distinct(r.seed for r in rs)} | {_distinct(_trained(r) for r in rs)} | {alpha} | "
+                         f"{_distinct(_learner(r) for r in rs)} | {schedule} | {evaluation} | "
+                         f"{_distinct(c.get('final_eval_episodes') for c in t)} | {_minutes(rs)} |")
         lines.append("")
     if evals:
         lines += ["## Settings of the evaluation runs", "",

@@ -10,7 +10,8 @@ so another library's agent (Stable-Baselines3's HER, say) runs on the paper's ta
     obs, info = env.reset(options={"plan": "plan.npz", "plan_index": 10})  # or a chosen one
     obs, info = env.reset(options={"state": c_state})        # any C-state [4, 3] (hand, target, cube 2, cube 3)
 
-The observation is a Dict (`observation` 16-d, 28-d with `env.obs_velocities`; `achieved_goal` and `desired_goal` 2-d, float32),
+The observation is a Dict (`observation` 16-d, 28-d with `env.obs_velocities`, which Env 3's scene sets: pass
+`overrides=["env.obs_velocities=false"]` for the paper's 16-d; `achieved_goal` and `desired_goal` 2-d, float32),
 the action the hand's SE(2) velocity in physical units, the reward the paper's sparse one, also
 available as the vectorised `compute_reward(achieved_goal, desired_goal, info)` that HER needs;
 `info["is_success"]` says whether the target is in the goal disc now. An episode is truncated at

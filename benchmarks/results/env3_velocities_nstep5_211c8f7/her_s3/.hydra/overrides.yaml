@@ -1,0 +1,8 @@
+- env=env3
+- reset=her
+- seed=3
+- agent.n_step=5
+- env.obs_velocities=true
+- train.torch_threads=1
+- env.physics.threads=1
+- progress=false
