@@ -1,0 +1,10 @@
+- env=env3
+- seed=0
+- planner.attempts=8
+- planner.select=executable
+- reset.plan=/work/main/benchmarks/results/env3_plan_executable_69e25bc/plan_s0/plan.npz
+- agent.n_step=5
+- env.obs_velocities=true
+- train.torch_threads=1
+- env.physics.threads=1
+- progress=false
