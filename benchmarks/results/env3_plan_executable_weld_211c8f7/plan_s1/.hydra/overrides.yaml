@@ -1,0 +1,7 @@
+- env=env3
+- seed=1
+- planner.contact=weld
+- planner.attempts=8
+- planner.select=executable
+- env.physics.threads=1
+- progress=false
