@@ -20,11 +20,14 @@ RESULTS = Path(__file__).resolve().parents[1] / "benchmarks" / "results"
 #  at least how many of its episodes must end as recorded, and the bound on the median final-distance difference in m)
 # Env 3's episodes are 150 steps against 50, so a rounding difference has three times as long to grow: its earlier
 # (16-d) policy, trained on an AMD EPYC VM, re-run on an Intel Xeon VM ended 91 episodes as recorded with a median
-# difference of 4.5 mm. The shipped (28-d) policy on the AMD EPYC VM: 100 and 0; with its actions 5 % too large 86 and
-# 13.9 mm, 5 % too small 85 and 12.6 mm, so for it the 1 cm median bound is the one that fails a wrong policy.
+# difference of 4.5 mm. The shipped (28-d) policy is more sensitive still: on the AMD EPYC VM that trained it, it
+# repeats 100 of 100 exactly, but with its actions scaled by 1 +- 1e-6 (a rounding-sized change, as another CPU makes)
+# it ends 87 / 91 episodes as recorded, 10.6 / 10.4 mm apart on the median; by 1.05 86 and 13.9 mm; by 0.5 46 and
+# 7.6 cm; by 0 (a dead policy) 17 and 40.8 cm. So across CPUs its test can tell a broken policy, normaliser or scene
+# (bounds 75 episodes and 3 cm) but not a 5 % action error, which only a re-run on the training CPU shows.
 SHIPPED = [("env1.pt", "env1", RESULTS / "env1_s0" / "leaper" / "eval.json", 90, 1e-4),
            ("env2.pt", "env2", RESULTS / "env2_alpha_c14d5bd" / "alpha0.2_s0" / "eval.json", 90, 1e-4),
-           ("env3.pt", "env3", RESULTS / "env3_velocities_own_211c8f7" / "qs_s0" / "eval.json", 85, 1e-2)]
+           ("env3.pt", "env3", RESULTS / "env3_velocities_own_211c8f7" / "qs_s0" / "eval.json", 75, 3e-2)]
 
 
 @pytest.mark.parametrize("name,env,recorded,agree,median_m", SHIPPED)
@@ -33,9 +36,9 @@ def test_a_shipped_policy_repeats_its_final_evaluation(name, env, recorded, agre
     repeats bit for bit, but on another (an AMD EPYC against an Intel Xeon VM) torch's and libm's kernels round
     differently and a few chaotic episodes end the other way (Env 2's policy on the Xeon: 97 of 100 as recorded, median
     final-distance difference 0.1 micrometre; Env 3's earlier policy: 91, 4.5 mm). So: most episodes end as recorded, and the median
-    episode ends close to where it did (0.1 mm; 1 cm for Env 3's three-times-longer episodes). A broken policy,
+    episode ends close to where it did (0.1 mm; 3 cm for Env 3's three-times-longer, chaotic episodes). A broken policy,
     normaliser or scene agrees with neither (a policy that fails everything would still match Env 2's 11 recorded
-    failures, far below 90; actions 5 % too large give Env 1 74 and 8 mm, Env 3 86 and 13.9 mm)."""
+    failures, far below 90; actions 5 % too large give Env 1 74 and 8 mm; Env 3's dead policy 17 and 40.8 cm)."""
     path = POLICIES / name
     assert path.stat().st_size < 2_000_000  # a policy file, not a training checkpoint
     controller = PolicyController(path)
