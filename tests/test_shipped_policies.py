@@ -24,7 +24,7 @@ RESULTS = Path(__file__).resolve().parents[1] / "benchmarks" / "results"
 # repeats 100 of 100 exactly, but with its actions scaled by 1 +- 1e-6 (a rounding-sized change, as another CPU makes)
 # it ends 87 / 91 episodes as recorded, 10.6 / 10.4 mm apart on the median; by 1.05 86 and 13.9 mm; by 0.5 46 and
 # 7.6 cm; by 0 (a dead policy) 17 and 40.8 cm. So across CPUs its test can tell a broken policy, normaliser or scene
-# (bounds 75 episodes and 3 cm) but not a 5 % action error, which only a re-run on the training CPU shows.
+# (bounds 75 episodes and 3 cm) but not a 5 % action error: test_a_shipped_policy_takes_its_recorded_actions does.
 SHIPPED = [("env1.pt", "env1", RESULTS / "env1_s0" / "leaper" / "eval.json", 90, 1e-4),
            ("env2.pt", "env2", RESULTS / "env2_alpha_c14d5bd" / "alpha0.2_s0" / "eval.json", 90, 1e-4),
            ("env3.pt", "env3", RESULTS / "env3_velocities_own_211c8f7" / "qs_s0" / "eval.json", 75, 3e-2)]
@@ -55,8 +55,51 @@ def test_a_shipped_policy_repeats_its_final_evaluation(name, env, recorded, agre
     assert np.median([abs(g["final_distance"] - r["final_distance"]) for g, r in zip(got, recorded_episodes)]) < median_m
 
 
+ACTIONS = Path(__file__).resolve().parent / "data" / "shipped_policy_actions.npz"
+
+
+def record_actions(path: Path = ACTIONS) -> None:
+    """Write the fixture below: per shipped policy, 80 observations its own evaluation meets (20 starts from S, eval
+    seed 1000, at steps 0, 10, 20 and 30) with the actions it takes there. Rerun (`python -m tests.test_shipped_policies`)
+    when a policy file is replaced."""
+    data = {}
+    for name, env, recorded, _, _ in SHIPPED:
+        controller = PolicyController(POLICIES / name)
+        run = RearrangementEnv(load_scene(env), num_envs=20, seed=1000, randomise=True, threads=1)
+        o = run.reset()
+        obs, goals = [], []
+        for t in range(31):
+            if t % 10 == 0:
+                obs.append(np.array(o["observation"])), goals.append(np.array(o["desired_goal"]))
+            step = run.step(controller.act(o, t))
+            o = {"observation": step.obs, "desired_goal": step.desired_goal}
+        obs, goals = np.concatenate(obs), np.concatenate(goals)
+        stem = name.removesuffix(".pt")
+        data |= {f"{stem}_obs": obs, f"{stem}_goal": goals, f"{stem}_action": controller.policy.act(obs, goals)}
+    np.savez_compressed(path, **data)
+
+
+@pytest.mark.parametrize("name", [entry[0] for entry in SHIPPED])
+def test_a_shipped_policy_takes_its_recorded_actions(name):
+    """Across CPUs a chaotic episode cannot repeat (Env 3's policy scaled by 1 + 1e-6 ends 9-13 episodes the other way),
+    but one step can: the policy's actions on observations its evaluation met, recorded with it, agree to float32
+    rounding on any CPU, while a 5 % action error, a wrong normaliser or another policy is off by far more."""
+    stem = name.removesuffix(".pt")
+    fixture = np.load(ACTIONS)
+    policy = PolicyController(POLICIES / name).policy
+    got = policy.act(fixture[f"{stem}_obs"], fixture[f"{stem}_goal"])
+    want = fixture[f"{stem}_action"]
+    assert len(want) == 80 and np.abs(want).max() > 0.05  # the fixture holds real, moving actions
+    np.testing.assert_allclose(got, want, rtol=1e-4, atol=1e-5)
+    assert not np.allclose(1.05 * got, want, rtol=1e-4, atol=1e-5)  # what a 5 % error would look like here
+
+
 def test_every_shipped_policy_is_tested_and_documented():
     files = sorted(p.name for p in POLICIES.glob("*.pt"))
     assert files == sorted(entry[0] for entry in SHIPPED)
     readme = (POLICIES / "README.md").read_text()
     assert all(f"policies/{name}" in readme for name in files)
+
+
+if __name__ == "__main__":
+    record_actions()
