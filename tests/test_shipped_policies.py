@@ -58,24 +58,34 @@ def test_a_shipped_policy_repeats_its_final_evaluation(name, env, recorded, agre
 ACTIONS = Path(__file__).resolve().parent / "data" / "shipped_policy_actions.npz"
 
 
+class _Recording:
+    """A controller that passes through to another and keeps the observations it is given at `steps`."""
+
+    def __init__(self, controller, steps=(0, 10, 20, 30)):
+        self.controller, self.steps, self.obs, self.goals = controller, steps, [], []
+        self.name = controller.name
+
+    def reset(self, *args, **kwargs):
+        self.controller.reset(*args, **kwargs)
+
+    def act(self, obs, t):
+        if t in self.steps:
+            self.obs.append(np.array(obs["observation"])), self.goals.append(np.array(obs["desired_goal"]))
+        return self.controller.act(obs, t)
+
+
 def record_actions(path: Path = ACTIONS) -> None:
-    """Write the fixture below: per shipped policy, 80 observations its own evaluation meets (20 starts from S, eval
-    seed 1000, at steps 0, 10, 20 and 30) with the actions it takes there. Rerun (`python -m tests.test_shipped_policies`)
-    when a policy file is replaced."""
+    """Write the fixture below: per shipped policy, 80 observations its own evaluation meets (`evaluate`'s first 20
+    episodes at eval seed 1000, steps 0, 10, 20 and 30) with the actions it takes there. Rerun
+    (`python -m tests.test_shipped_policies`) when a policy file is replaced."""
     data = {}
     for name, env, recorded, _, _ in SHIPPED:
-        controller = PolicyController(POLICIES / name)
-        run = RearrangementEnv(load_scene(env), num_envs=20, seed=1000, randomise=True, threads=1)
-        o = run.reset()
-        obs, goals = [], []
-        for t in range(31):
-            if t % 10 == 0:
-                obs.append(np.array(o["observation"])), goals.append(np.array(o["desired_goal"]))
-            step = run.step(controller.act(o, t))
-            o = {"observation": step.obs, "desired_goal": step.desired_goal}
-        obs, goals = np.concatenate(obs), np.concatenate(goals)
+        seed = json.loads(recorded.read_text())["seed"]
+        recording = _Recording(PolicyController(POLICIES / name))
+        evaluate(RearrangementEnv(load_scene(env), num_envs=20, seed=seed, randomise=True, threads=1), recording, 20, seed)
+        obs, goals = np.concatenate(recording.obs), np.concatenate(recording.goals)
         stem = name.removesuffix(".pt")
-        data |= {f"{stem}_obs": obs, f"{stem}_goal": goals, f"{stem}_action": controller.policy.act(obs, goals)}
+        data |= {f"{stem}_obs": obs, f"{stem}_goal": goals, f"{stem}_action": recording.controller.policy.act(obs, goals)}
     np.savez_compressed(path, **data)
 
 
