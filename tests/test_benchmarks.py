@@ -135,7 +135,8 @@ def test_benchmark_scripts_answer_a_user_error_in_one_line_with_exit_2():
              for name in ("ilqr_gradient_check", "ilqr_time", "ilqr_feedback")]
     cases += [("ilqr_time", ["--env", "env9"], "env=env9: unknown option"),
               ("ablation_budget", ["train.bogus=1"], "train.bogus: unknown key"),
-              ("segment_fidelity", ["/nonexistent/plan.npz"], "no plan at /nonexistent/plan.npz")]
+              ("segment_fidelity", ["/nonexistent/plan.npz"], "no plan at /nonexistent/plan.npz"),
+              ("plan_quarters", ["/nonexistent/a", "/b", "/c"], "no /nonexistent/a/eval.json")]
     for name, args, message in cases:
         out = subprocess.run([sys.executable, str(ROOT / "benchmarks" / f"{name}.py"), *args], capture_output=True,
                              text=True, timeout=120)
@@ -265,3 +266,35 @@ def test_segment_fidelity_measures_each_segment_from_its_knot_against_the_next(s
                                             meta=dict(plan.meta)))
     assert aside and all(abs(s["target_error_m"] - s["target_moved_m"]) < 1e-3 for s in aside)
     assert max(s["target_error_m"] for s in aside) > 0.005
+
+
+def test_plan_quarters_measure_the_first_pushes_and_rank_them_against_success_from_S():
+    import numpy as np
+
+    mod = _summary_module("plan_quarters")
+    # 8 steps, quarter = 2: the hand waits one step, then pushes the target 0.1 m up in each step; a cube moves 0.05 m
+    steps = []
+    for t in range(8):
+        target_y = 0.2 + 0.1 * max(t - 1, 0)
+        steps.append([[0.5, target_y - 0.06, 0.0], [0.5, target_y, 0.0], [0.1 + 0.05 * min(t, 1), 0.8, 0.0], [0.9, 0.8, 0.0]])
+    out = mod.first_quarter_features(np.array(steps))
+    assert out["steps_before_target_moves"] == 1
+    assert out["target_path_m"] == out["target_displacement_m"] == 0.1  # states 0 -> 2: one still step, one push
+    assert out["pull_steps"] == 0 and out["target_rotation_rad"] == 0.0 and out["other_cubes_path_m"] == 0.05
+    assert out["hand_path_m"] == 0.1  # it follows the target
+    assert mod.rank_correlation([0.1, 0.5, 0.9], [0.2, 0.3, 0.8])["rho"] == 1.0
+    assert mod.rank_correlation([0.0, 0.0, 0.0], [0.2, 0.3, 0.8]) is None  # a constant input has no rank correlation
+
+
+def test_plan_quarters_count_learners_on_one_plan_once_for_the_plan_features():
+    mod = _summary_module("plan_quarters")
+    features = lambda pulls: {"pull_steps": pulls}  # noqa: E731
+    run = lambda plan, pulls, s, q: {"plan": plan, "plan_states": 100, "success_from_S": s,  # noqa: E731
+                                     "success_by_plan_quarter": [q, 0.9, 0.9, 0.9], "first_quarter": features(pulls)}
+    # plan "a" has three learners: counted once per run for S against the quarters, once as a plan for its features
+    runs = [run("a", 0, 0.9, 0.9), run("a", 0, 0.7, 0.8), run("a", 0, 0.8, 0.7), run("b", 5, 0.3, 0.4), run("c", 9, 0.1, 0.2)]
+    out = mod.correlations(runs)
+    assert out["distinct_plans"] == 3
+    assert out["success_from_S_vs_quarter"][0]["rho"] == 0.9  # five runs: ranks 5 3 4 2 1 against 5 4 3 2 1
+    assert out["feature_vs_first_quarter_success"]["pull_steps"]["rho"] == -1.0  # plans a, b, c: 0.8, 0.4, 0.2
+    assert out["success_from_S_vs_quarter"][1] is None  # a constant quarter has no rank correlation

@@ -1,0 +1,11 @@
+- env=env3
+- seed=1
+- planner.contact=weld
+- planner.attempts=8
+- planner.select=executable
+- reset.plan=/work/runs-211c8f7/outputs/e3weldexec_s1/plan.npz
+- agent.n_step=5
+- env.obs_velocities=true
+- train.torch_threads=1
+- env.physics.threads=1
+- progress=false

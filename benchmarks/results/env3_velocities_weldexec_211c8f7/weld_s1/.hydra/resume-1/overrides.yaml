@@ -1,0 +1,4 @@
+- train.resume=true
+- train.torch_threads=1
+- env.physics.threads=1
+- progress=false
