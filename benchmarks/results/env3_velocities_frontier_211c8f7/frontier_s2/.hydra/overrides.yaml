@@ -1,0 +1,9 @@
+- env=env3
+- seed=2
+- reset.plan=benchmarks/results/env3_plan_select_08715af/s1/plan.npz
+- reset.plan_sampling=frontier
+- agent.n_step=5
+- env.obs_velocities=true
+- train.torch_threads=1
+- env.physics.threads=1
+- progress=false
