@@ -38,7 +38,8 @@ def quarters(values: list[float]) -> list[float]:
     return [round(float(v[q == k].mean()), 2) for k in range(4)]
 
 
-def _json(path: Path) -> dict:
+def run_json(path: Path) -> dict:
+    """A JSON file of a train run folder; an unreadable one is a one-line ArtifactError (plan_quarters.py reads with it too)."""
     try:
         return json.loads(path.read_text())
     except (OSError, json.JSONDecodeError) as e:
@@ -51,8 +52,8 @@ def tails(run: Path) -> dict:
     scene = Scene.from_config(scene_config(plan.meta["env"]))
     ids = plan.reset_state_ids(scene)
     try:  # the policy's results first: minutes of MuJoCo episodes follow
-        policy = {r["start_index"]: r["success_rate"] for r in _json(run / "from_plan.json")["by_start_index"]}
-        from_s = float(_json(run / "eval.json")["success_rate"])
+        policy = {r["start_index"]: r["success_rate"] for r in run_json(run / "from_plan.json")["by_start_index"]}
+        from_s = float(run_json(run / "eval.json")["success_rate"])
     except (KeyError, TypeError) as e:
         raise ArtifactError(f"{run}: from_plan.json or eval.json lacks {e}; give leaper eval's eval.json files") from None
     if missing := [i for i in ids if i not in policy]:

@@ -22,7 +22,10 @@ import numpy as np
 from leaper.planning.plan import Plan
 
 
-def pulls(states: np.ndarray, still: float = 1e-4) -> np.ndarray:
+STILL = 1e-4  # m per plan step below which the target counts as not moving
+
+
+def pulls(states: np.ndarray, still: float = STILL) -> np.ndarray:
     """Per plan step: 1 where the target moves towards the hand's side, 0 where away, nan where it stays."""
     hand, target = states[:-1, 0, :2], states[:-1, 1, :2]
     move = states[1:, 1, :2] - target

@@ -4,14 +4,15 @@ For each train run folder given (one that keeps `eval.json`, the evaluation from
 evaluation with `eval.start=plan`, and `plan.npz`), prints the success from S, from each quarter of the
 plan's states (first quarter first) and the first-quarter features of the plan: plan steps before the
 target first moves, the target's path, displacement and rotation, pull steps (`plan_pulls.pulls`), how
-far the other cubes move, and the hand's path. Then, over all runs given, Spearman's rho of success from
-S with each quarter's success, and, over the distinct plans (runs on one plan, by `Plan.content_hash`, averaged:
-a feature belongs to a plan, so its learners are not independent draws of it), of the plan's length with success
-from S and of each feature with the first quarter's success, with permutation p-values (`open_loop_tails.spearman`, whose `quarters` split the plan as
-docs/results.md's tables do). Writes the whole as JSON with `--out`.
+far the other cubes move, and the hand's path. Then Spearman's rho, with permutation p-values
+(`open_loop_tails.spearman`, whose `quarters` split the plan as docs/results.md's tables do): over all runs
+given, of success from S with each quarter's success; over the distinct plans (runs on one plan, by
+`Plan.content_hash`, averaged: a feature belongs to a plan, so its learners are not independent draws of
+it), of the plan's length with success from S and of each feature with the first quarter's success.
+Writes the whole as JSON with `--out`; docs/results.md's numbers come from
 
-    python benchmarks/plan_quarters.py benchmarks/results/env3_velocities_own_211c8f7/qs_s* \
-        --out benchmarks/results/env3_plan_quarters.json
+    python benchmarks/plan_quarters.py <the 16 run folders it names> \
+        --out benchmarks/results/env3_plan_quarters_211c8f7.json
 
 With a handful of runs the correlations are rough: the JSON keeps the p-values beside them.
 """
@@ -19,21 +20,18 @@ With a handful of runs the correlations are rough: the JSON keeps the p-values b
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 from pathlib import Path
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # sibling benchmark scripts, not a package
-from open_loop_tails import quarters, spearman  # noqa: E402
-from plan_pulls import pulls  # noqa: E402
+from open_loop_tails import quarters, run_json, spearman  # noqa: E402
+from plan_pulls import STILL, pulls  # noqa: E402
 
 from leaper.errors import ArtifactError, ConfigError  # noqa: E402
 from leaper.io import json_text, write_json_atomic  # noqa: E402
 from leaper.planning.plan import Plan  # noqa: E402
-
-STILL = 1e-4  # m per plan step below which the target counts as not moving (as in plan_pulls.pulls)
 
 
 def first_quarter_features(states: np.ndarray) -> dict:
@@ -53,15 +51,15 @@ def first_quarter_features(states: np.ndarray) -> dict:
 
 
 def summary(run: Path) -> dict:
-    from_plan = json.loads((run / "from_plan.json").read_text())
+    from_plan = run_json(run / "from_plan.json")
     plan = Plan.load(run / "plan.npz")
-    states = plan.states
+    states = plan.states  # (steps + 1, bodies, [x, y, yaw])
     return {
         "run": str(run), "plan": plan.content_hash()[:8], "plan_states": len(states),
-        "success_from_S": json.loads((run / "eval.json").read_text())["success_rate"],
+        "success_from_S": run_json(run / "eval.json")["success_rate"],
         "success_by_plan_quarter": quarters([r["success_rate"] for r in sorted(
             from_plan["by_start_index"], key=lambda r: r["start_index"])]),
-        "first_quarter": first_quarter_features(states.reshape(len(states), -1, 3)),
+        "first_quarter": first_quarter_features(states),
     }
 
 
